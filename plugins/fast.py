@@ -55,9 +55,19 @@ with probability w_c(h)) or, with probability ``SUN_LOBE_SHARE``, from a Henyey�
 about the sun (``sun_lobe``: the aerosol's forward peak as seen from the next vertex), one-sample
 MIS of the two with the balance heuristic (every channel's pdf is (1 − β)·Σ_c w_c(λ)pdf_c + β·HG);
 the path continues with the next segment, up to ``max_depth`` (Mitsuba's convention: 2 is single
-scattering) with Russian roulette from ``rr_depth`` (survival min(max W, 0.95) of the MIS-weighted
-throughput W, divided by it: unbiased). A ray that misses the atmosphere adds nothing (the sun disk
-is a delta, never seen).
+scattering) with Russian roulette from ``rr_depth`` (survival min(max W/``ROULETTE_THROUGHPUT``,
+``MAX_SURVIVAL``) of the MIS-weighted throughput W, the path's weight divided by it: unbiased). A ray
+that misses the atmosphere adds nothing (the sun disk is a delta, never seen).
+
+Splitting (``split`` K, default ``split_count``): the camera segment's next collision x₁ starts K
+continuations instead of one, each drawn afresh from x₁ (direction, then the rest of the path) with
+the path's throughput at x₁ divided by K, one after the other in the same lane; the camera segment's
+sun collision is counted once. The average of K independent, identically distributed estimates of
+L_more(x₁) is unbiased. Russian roulette compares K·W, the throughput the path would have without
+the split, so a continuation is ended no sooner than an unsplit path would be. Forced collisions
+give every path about ``rr_depth`` segments whatever it carries, so a continuation costs about as
+much as a path; K spends a clear Earth sample's time on atmospheres whose segments are cheap, where
+light scattered more than once carries most of the radiance and most of its variance (Mars's dust).
 
 ``proposal`` "density" (integrator name ``fast-density``) is the earlier estimator: one collision
 serves both parts, drawn from an exponential fit of the channel mean of σs·T between the piece
@@ -96,8 +106,9 @@ none). Per sample R = order1 + order2 + order3 = surface·T + inscatter.
 Mitsuba dictionary::
 
     {"type": "skyref_fast", "atmosphere": atmosphere_property(atmosphere),
-     "observer_altitude": 2.0, "max_depth": -1, "rr_depth": 5, "ground_albedo": 0.0,
-     "aovs": False, "proposal": "sunlit"}   # or "density"
+     "observer_altitude": 2.0, "max_depth": -1, "rr_depth": 3, "ground_albedo": 0.0,
+     "aovs": False, "proposal": "sunlit",   # or "density"
+     "split": 0}                            # 0: ``split_count``
 
 Diagnostics (``FastCore.diagnostics`` True; ``validate.fireflies``): per path the largest of each
 of ``FACTORS`` over its events and channels, in ``FastCore.factors`` after ``radiance``.
@@ -105,6 +116,7 @@ of ``FACTORS`` over its events and channels, in ``FastCore.factors`` after ``rad
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from functools import cache
 
@@ -131,6 +143,16 @@ NODES = 6
 DEFENSIVE = 0.3
 #: The largest share of continuation directions drawn from the lobe about the sun (``sun_lobe_share``).
 SUN_LOBE_SHARE = 0.3
+#: Russian roulette leaves a path alone while its MIS-weighted throughput is at least this, else it
+#: survives with probability throughput/this (``FastCore.radiance``) ...
+ROULETTE_THROUGHPUT = 1.0 / 3.0
+#: ... and never with a probability above this, so that every path ends.
+MAX_SURVIVAL = 0.95
+#: ``split_count``'s budget: density evaluations per Gauss–Legendre node of a clear Earth segment
+#: (earth-bruneton: 16 level pieces and 2 shadow cuts, 3 constituents) ...
+SPLIT_BUDGET = 54
+#: ... and the most continuations it gives.
+MAX_SPLIT = 4
 #: Distance proposals: "sunlit" (the default) and "density" (σs·T at the piece ends only).
 PROPOSALS = ("sunlit", "density")
 #: Exponential profiles get a level every this many scale heights ...
@@ -198,13 +220,27 @@ def sun_lobe_share(atmosphere) -> float:
     return SUN_LOBE_SHARE * sum(forward) / sum(column) if sum(column) > 0 else 0.0
 
 
+def split_count(atmosphere) -> int:
+    """Continuations from the camera segment's next collision (module docstring, "Splitting"): as
+    many as make a sample cost about a clear Earth one, ⌈``SPLIT_BUDGET``/(pieces × constituents)⌉
+    at most ``MAX_SPLIT``, pieces those of a segment (two per altitude level and the shadow's two
+    cuts). 1 on the Earth presets; 4 on Mars (6 + 2 pieces, 2 constituents), where orders ≥ 2 carry
+    two thirds of the radiance and nearly all its variance."""
+    pieces = 2 * len(altitude_levels(atmosphere)) + 2
+    return max(1, min(MAX_SPLIT, math.ceil(SPLIT_BUDGET / (pieces * len(atmosphere.constituents)))))
+
+
 class FastCore:
     """The variant-independent estimator (see the module docstring)."""
 
-    def __init__(self, atmosphere: JitAtmosphere, max_depth: int = -1, rr_depth: int = 5,
-                 ground_albedo: float = 0.0, aovs: bool = False, proposal: str = "sunlit"):
+    def __init__(self, atmosphere: JitAtmosphere, max_depth: int = -1, rr_depth: int = 3,
+                 ground_albedo: float = 0.0, aovs: bool = False, proposal: str = "sunlit", split: int = 0):
         if proposal not in PROPOSALS:
             raise InputError("proposal", proposal, f"must be one of {', '.join(PROPOSALS)}")
+        if split < 0:
+            raise InputError("split", split, "must be 0 (split_count) or >= 1")
+        if rr_depth < 1:
+            raise InputError("rr_depth", rr_depth, "must be >= 1")
         if max_depth == 0 or max_depth < -1:
             raise InputError("max_depth", max_depth, "must be -1 (unbounded) or >= 1")
         if not 0.0 <= ground_albedo <= 1.0:
@@ -218,6 +254,7 @@ class FastCore:
         self.sun_lobe = sun_lobe(atmosphere.atmosphere) if self.sunlit else None
         self.sun_lobe_share = sun_lobe_share(atmosphere.atmosphere) if self.sun_lobe is not None else 0.0
         self.sun_columns = SunColumns(atmosphere.atmosphere) if self.sunlit else None
+        self.split_count = (split or split_count(atmosphere.atmosphere)) if self.sunlit else 1
         self.max_depth = max_depth if max_depth > 0 else 2 ** 31 - 1
         self.rr_depth = rr_depth
         a = atmosphere.atmosphere
@@ -552,6 +589,17 @@ class FastCore:
                 order3 + dr.select(depth >= 3, contribution, none), surface + contribution * surface_scale,
                 inscatter + mi.UnpolarizedSpectrum(dr.select(surface_scale == 0.0, contribution, none)))
 
+    # -- splitting ---------------------------------------------------------------------
+    @staticmethod
+    def path_state(where, state: tuple, values: tuple) -> tuple:
+        """The path state (point, incoming direction, throughput, ratios, per-constituent βsc) ``state``
+        with ``values`` where ``where``: saves the camera segment's next collision for its
+        continuations and restores it to start one (``radiance``)."""
+        *vectors, constituents = state
+        *new_vectors, new_constituents = values
+        return (*(dr.select(where, new, old) for new, old in zip(new_vectors, vectors)),
+                [dr.select(where, new, old) for new, old in zip(new_constituents, constituents)])
+
     # -- diagnostics -------------------------------------------------------------------
     def largest(self, largest: list, kind: int, active, factor) -> list:
         """``largest`` with entry ``kind`` raised to the largest channel of ``factor`` where ``active``
@@ -586,7 +634,12 @@ class FastCore:
         hero = self.hero_channel(sampler, width)
         ratios = dr.full(mi.UnpolarizedSpectrum, 1.0, width)
         active = mi.Bool(active)
-        while active:
+        splits = dr.zeros(mi.UInt32, width)
+        split_path = dr.zeros(mi.Bool, width)
+        first = (dr.zeros(mi.Vector3d, width), dr.zeros(mi.Vector3f, width), mi.UnpolarizedSpectrum(throughput),
+                 mi.UnpolarizedSpectrum(ratios), [dr.zeros(mi.UnpolarizedSpectrum, width) for _ in self.atm.profiles])
+        while active | (splits > 0):
+            camera = depth == 0
             t_shape, si = self.shape_hit(scene, shapes, q, d64, active)
             d32 = mi.Vector3f(d64)
             c = self.collide(q, d64, s64, sampler.next_1d(), self.next_sample(sampler), hero, beta_s, beta_t,
@@ -626,9 +679,25 @@ class FastCore:
             q[active] = q + dr.select(on_surface, c.t_end, c.t_next) * d64
             q[on_ground] = normal * (self.R + GROUND_OFFSET)
             active &= depth + 1 < self.max_depth
+            constituents = c.next_constituents
+            if self.split_count > 1:
+                vertex = active & camera & ~on_surface
+                throughput[vertex] *= 1.0 / self.split_count
+                splits[vertex] = self.split_count - 1
+                split_path |= vertex
+                first = self.path_state(vertex, first, (q, d32, throughput, ratios, constituents))
+                restart = ~active & (splits > 0)
+                splits[restart] -= 1
+                q, d32, throughput, ratios, constituents = self.path_state(restart, (q, d32, throughput, ratios,
+                                                                                     constituents), first)
+                depth[restart] = 1
+                on_surface &= ~restart
+                on_ground &= ~restart
+                on_shape &= ~restart
+                active |= restart
             u1 = sampler.next_1d()
             u2 = sampler.next_2d()
-            wo, pw, pdfs = self.sample_phase(self.phase_weights(c.next_constituents), d32, hero, sun32,
+            wo, pw, pdfs = self.sample_phase(self.phase_weights(constituents), d32, hero, sun32,
                                              lobe_share, u1, u2)
             pw = dr.select(on_ground, self.albedo, pw)
             wo, pw, alive = self.shape_bounce(shapes, si, u1, u2, on_shape, wo, pw)
@@ -639,7 +708,8 @@ class FastCore:
             d64[active] = dr.select(on_ground, self.cosine_direction(normal, u2), dr.normalize(mi.Vector3d(wo)))
             q[on_shape] = self.shape_origin(si, d64)
             if depth >= self.rr_depth:
-                survive = dr.minimum(dr.max(self.mis_weight(throughput, ratios)), 0.95)
+                unsplit = dr.max(self.mis_weight(throughput, ratios)) * dr.select(split_path, self.split_count, 1.0)
+                survive = dr.minimum(unsplit / ROULETTE_THROUGHPUT, MAX_SURVIVAL)
                 active &= sampler.next_1d() < survive
                 throughput[active] /= dr.select(survive > 0, survive, 1.0)
                 largest = self.largest(largest, 3, active, dr.select(survive > 0, dr.rcp(survive), 0.0))
@@ -693,8 +763,9 @@ def _integrator_class(variant: str) -> type:
         def __init__(self, props: mi.Properties):
             mi.SamplingIntegrator.__init__(self, props)
             self.core = FastCore(JitAtmosphere.from_props(props), int(props.get("max_depth", -1)),
-                                 int(props.get("rr_depth", 5)), float(props.get("ground_albedo", 0.0)),
-                                 bool(props.get("aovs", False)), str(props.get("proposal", "sunlit")))
+                                 int(props.get("rr_depth", 3)), float(props.get("ground_albedo", 0.0)),
+                                 bool(props.get("aovs", False)), str(props.get("proposal", "sunlit")),
+                                 int(props.get("split", 0)))
 
         def sample(self, scene, sampler, ray, medium=None, active=True):
             sun = sun_of(scene)
@@ -717,7 +788,7 @@ def _integrator_class(variant: str) -> type:
 
         def to_string(self):
             return (f"FastIntegrator[max_depth={self.core.max_depth}, rr_depth={self.core.rr_depth}, "
-                    f"ground_albedo={self.core.albedo}]")
+                    f"ground_albedo={self.core.albedo}, split={self.core.split_count}]")
 
     return FastIntegrator
 

@@ -17,6 +17,7 @@ from scipy.stats import t as student_t
 from skyref.atmosphere import load_atmosphere
 from skyref.atmosphere.optical_depth import sun_transmittance
 from skyref.atmosphere.spectrum import RGB_WAVELENGTHS
+from skyref.errors import InputError
 from skyref.plugins import use_mode
 from skyref.plugins.fast import FastCore, register_fast
 from skyref.plugins.jit_atmosphere import JitAtmosphere, atmosphere_property
@@ -338,3 +339,30 @@ def test_hard_skies_agree_with_volpathmis(sky):
     assert np.all(fast[1] / fast[0] < 0.02) and np.all(stock[1] / stock[0] < 0.05)
     assert agrees(z), z
     assert not agrees((fast[0] * 1.03 - stock[0]) / np.hypot(fast[1], stock[1]))
+
+
+# --------------------------------------------------------------------------- splitting
+
+def test_split_count_spends_a_clear_earth_sample_on_cheap_atmospheres():
+    """1 on every Earth preset (its segments set the budget), 4 on Mars (8 pieces, 2 constituents)."""
+    from skyref.plugins.fast import split_count
+
+    assert [split_count(load_atmosphere(p)) for p in ("earth-bruneton", "earth-preetham", "earth-physical")] == [1, 1, 1]
+    assert split_count(MARS) == 4
+    setup_mode("rgb")
+    with pytest.raises(InputError, match="split"):
+        FastCore(JitAtmosphere(EARTH, 2.0), split=-1)
+
+
+def test_splitting_keeps_the_estimate():
+    """Three continuations per camera sample against one, all orders (Russian roulette on K·W): the
+    same radiance within the Student-t/χ² bounds, and the split side's variance lower per sample."""
+    setup_mode("rgb")
+    case = directions_case([(5, 0), (30, 90), (60, 180), (85, 0)], 10.0)
+    one = render(case, {**fast_dict(case, -1), "split": 1}, spp=1024, passes=16)
+    three = render(case, {**fast_dict(case, -1), "split": 3}, spp=1024, passes=16, seed=2)
+    z = (three[0] - one[0]) / np.hypot(three[1], one[1])
+    print(f"split 3 vs 1: z {np.round(z, 2).tolist()}, stderr ratio {np.round(three[1] / one[1], 2).tolist()}")
+    assert agrees(z), z
+    assert not agrees((three[0] * 1.03 - one[0]) / np.hypot(three[1], one[1]))
+    assert np.all(three[1] < one[1])
