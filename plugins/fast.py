@@ -332,9 +332,20 @@ class FastCore:
         """Optical depth over [a, b] (Gauss–Legendre, one piece), per channel."""
         return self.depths(tstar, rt2, a, b, [beta_t])[0]
 
+    @dr.syntax
     def depths(self, tstar, rt2, a, b, coefficients: list) -> list:
         """∫σ dt over [a, b] (Gauss–Legendre, one piece) of each coefficient σ = Σ_c ρ_c β_c of
-        ``coefficients`` (per-constituent β lists), per channel, the densities shared."""
+        ``coefficients`` (per-constituent β lists), per channel, the densities shared; 0 where the
+        piece is empty. A piece empty in every lane of a SIMD packet costs nothing there (Dr.Jit skips
+        the branch): the half of the pieces a rising ray never crosses, on the camera segments (a
+        packet holds one pixel's samples) and the sun rays."""
+        totals = [dr.zeros(mi.UnpolarizedSpectrum, dr.width(a)) for _ in coefficients]
+        if b > a:
+            totals = self.quadrature(tstar, rt2, a, b, coefficients)
+        return totals
+
+    def quadrature(self, tstar, rt2, a, b, coefficients: list) -> list:
+        """``depths`` over a piece, by ``NODES``-point Gauss–Legendre."""
         half, mid = (b - a) * 0.5, (a + b) * 0.5
         totals = [dr.zeros(mi.UnpolarizedSpectrum, dr.width(a)) for _ in coefficients]
         for x, w in self.gl:
