@@ -10,7 +10,8 @@ Run from the repository root::
 ``--hard`` adds the hard skies of issue 14 (``HARD``: thick haze T = 5 and 10 at sun 20°,
 twilight at −4°, Mars at 2°; preset ground albedo, black for the clear ones as below) and renders
 each configuration with ``fast``, with ``fast-density`` (the earlier distance proposal) and with
-volpathmis, printing fast's efficiency ratio over each.
+volpathmis, printing fast's efficiency ratio over each; ``--density`` times ``fast-density`` without
+the hard skies.
 
 Every configuration (mode × sun elevation) is a latlong ``earth-bruneton`` Case, observer
 at 2 m, black ground (``atmosphere.with_albedo(0.0)``: the fast integrator lights no
@@ -111,7 +112,7 @@ def configuration(mode: str, sun: float, args: argparse.Namespace, preset: str |
     mask = significant(ref.radiance, ref.stderr)
     out = {"mode": mode, "sun": sun, "ref_seconds": ref_seconds, "mask": float(mask.mean()),
            "ref_noise": float(np.mean((ref.stderr[mask] / ref.radiance[mask]) ** 2))}
-    for name, integrator, seed in TIMED if args.hard else (TIMED[0], TIMED[2]):
+    for name, integrator, seed in TIMED if args.density else (TIMED[0], TIMED[2]):
         spp = args.spp_stock if name == "stock" else args.spp_fast
         compile_kernels(case, integrator, MAX_DEPTH, args.pass_spp)
         run = render_case(case, spp, integrator, MAX_DEPTH, seed=seed, pass_spp=args.pass_spp)
@@ -171,9 +172,11 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--memory-pass-spp", type=int, default=4)
     parser.add_argument("--memory-only", action="store_true", help="only the memory measurement")
     parser.add_argument("--memory-child", metavar="INTEGRATOR", help=argparse.SUPPRESS)
-    parser.add_argument("--hard", action="store_true", help="also the hard skies (HARD), and fast-density timed too")
+    parser.add_argument("--hard", action="store_true", help="also the hard skies (HARD); implies --density")
+    parser.add_argument("--density", action="store_true", help="also time fast-density (the earlier estimator)")
     parser.add_argument("--strict", action="store_true", help="exit status 1 if a goal or the memory budget is missed")
     args = parser.parse_args(argv)
+    args.density |= args.hard
 
     if args.memory_child:
         memory_child(args.memory_child, args.memory_spp, args.memory_pass_spp)
@@ -193,7 +196,7 @@ def main(argv: list[str] | None = None) -> int:
               "self: mean (stderr_x/ref)^2 (what relMSE should be if unbiased); eff = 1/(relMSE s)")
         header = (f"{'sky':<10} {'mode':<8} {'sun':>5} {'ref s':>7} {'mask':>5} | {'fast s':>7} {'fast S/s':>9} {'relMSE':>9} "
                   f"{'self':>9} | {'stock s':>7} {'stock S/s':>9} {'relMSE':>9} {'self':>9} | "
-                  f"{'ratio':>7} {'goal':>5}  verdict" + ("   over fast-density" if args.hard else ""))
+                  f"{'ratio':>7} {'goal':>5}  verdict" + ("   over fast-density" if args.density else ""))
         print(header)
         print("-" * len(header))
         skies = [("clear", None, None, sun) for sun in args.suns] + (HARD if args.hard else [])

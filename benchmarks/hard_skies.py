@@ -6,8 +6,9 @@ Run from the repository root::
     .venv/bin/python benchmarks/hard_skies.py --estimator density --estimator sunlit
 
 Every Case is a 64×32 latlong sky (``--width``, ``--height``), the preset's ground albedo,
-``--spp`` 1024 in passes of 64, seed 7, on one Dr.Jit thread. Per Case it prints the noise
-floor √Σstderr²/√ΣL² over the sky pixels (elevation ≥ 0, every channel), the median per-pixel
+``--spp`` 1024 in passes of 64, seed 7, on one Dr.Jit thread, and one aerial Case (``AERIAL``:
+the ground and scene shapes) in a perspective camera of that size. Per Case it prints the noise
+floor √Σstderr²/√ΣL² over the sky pixels (elevation ≥ 0; every pixel of the aerial view), every channel, the median per-pixel
 relative standard error per channel, the worst pixel's, and the render's seconds with their
 ratio to the clear earth-bruneton render of the same run (the issue's goal: ≤ 3×).
 """
@@ -22,16 +23,34 @@ from skyref.atmosphere.presets import load_atmosphere
 from skyref.scenes.case import Case
 from skyref.scenes.projection import pixel_directions
 from skyref.scenes.render import compile_kernels, render_case
+from skyref.scenes.suite import aerial_suite_case
 from skyref.validate.masks import elevation
 
-#: (label, preset, turbidity, sun elevation (deg), the issue's noise-floor goal or None).
+#: (label, preset, turbidity, sun elevation (deg), the issue's noise-floor goal or None); "aerial" is
+#: the suite's aerial representative (``AERIAL``) in a camera of ``--width``×``--height``.
 CASES = [
     ("earth-bruneton (clear)", "earth-bruneton", None, 20.0, None),
     ("earth-preetham T = 5", "earth-preetham", 5.0, 20.0, 0.02),
     ("earth-preetham T = 10", "earth-preetham", 10.0, 20.0, 0.05),
     ("earth-bruneton, sun -4 (twilight)", "earth-bruneton", None, -4.0, 0.025),
     ("mars, sun 2", "mars", None, 2.0, 0.02),
+    ("aerial terrain from 2 km, sun 15 left", "aerial", None, 15.0, None),
 ]
+#: The aerial Case: the terrain seen from 2 km, earth-bruneton, the sun 15° up to the left of the view
+#: (``scenes.suite.aerial_suite_case``): the ground and shape branches, every pixel scored.
+AERIAL = ("terrain", "earth-bruneton", None, 15.0, "left", 2e3)
+
+
+def hard_case(index: int, width: int, height: int, mode: str) -> tuple[Case, np.ndarray]:
+    """CASES[index] as a Case and the mask of its scored pixels (a sky's elevation ≥ 0; every pixel
+    of the aerial view)."""
+    _, preset, turbidity, sun, _ = CASES[index]
+    if preset == "aerial":
+        case = aerial_suite_case(*AERIAL, mode, (width, height), 0).case
+        return case, np.ones((height, width), dtype=bool)
+    case = Case(load_atmosphere(preset, turbidity), math.radians(sun),
+                camera={"projection": "latlong", "width": width, "height": height}, mode=mode)
+    return case, elevation(pixel_directions(case.camera)[0]) >= 0
 
 
 def sky_statistics(radiance: np.ndarray, stderr: np.ndarray, sky: np.ndarray) -> dict:
@@ -59,14 +78,11 @@ def main(argv: list[str] | None = None) -> int:
     clear_seconds, ok = None, True
     chosen = [0] + [i for i in (args.only or range(1, len(CASES))) if i != 0]
     for index in chosen:
-        label, preset, turbidity, sun, goal = CASES[index]
-        atmosphere = load_atmosphere(preset, turbidity)
-        case = Case(atmosphere, math.radians(sun), camera={"projection": "latlong", "width": args.width,
-                                                           "height": args.height}, mode=args.mode)
+        label, goal = CASES[index][0], CASES[index][4]
+        case, scored = hard_case(index, args.width, args.height, args.mode)
         compile_kernels(case, args.integrator)
         rendered = render_case(case, args.spp, args.integrator, seed=args.seed)
-        sky = elevation(pixel_directions(case.camera)[0]) >= 0
-        stats = sky_statistics(rendered.radiance, rendered.stderr, sky)
+        stats = sky_statistics(rendered.radiance, rendered.stderr, scored)
         seconds = rendered.record["seconds"]
         clear_seconds = clear_seconds or seconds
         met = goal is None or (stats["floor"] <= goal and seconds <= 3 * clear_seconds)

@@ -202,10 +202,10 @@ def render_case(case: Case, spp: int, integrator: str = DEFAULT_INTEGRATOR, max_
 
 
 def compile_kernels(case: Case, integrator: str = DEFAULT_INTEGRATOR, max_depth: int = -1,
-                    pass_spp: int = DEFAULT_PASS_SPP) -> None:
+                    pass_spp: int = DEFAULT_PASS_SPP, aovs: bool = False) -> None:
     """Render one throw-away pass of ``pass_spp`` samples so that Dr.Jit compiles (or loads from its
     cache) the kernels of passes of that size before anything is timed: the kernels depend on the
-    pass size (the sampler's grid), so a smaller warm-up pass would compile other ones."""
+    pass size (the sampler's grid) and on ``aovs``, so a smaller warm-up pass would compile other ones."""
     import mitsuba as mi
 
     from skyref.plugins import use_mode
@@ -213,7 +213,7 @@ def compile_kernels(case: Case, integrator: str = DEFAULT_INTEGRATOR, max_depth:
 
     use_mode(case.mode)
     with single_thread():
-        mi.render(sky_scene(case, integrator_dict(integrator, max_depth)), spp=pass_size(pass_spp), seed=2 ** 31)
+        mi.render(sky_scene(case, integrator_dict(integrator, max_depth, aovs)), spp=pass_size(pass_spp), seed=2 ** 31)
 
 
 def write_rendered(path, case: Case, rendered: Rendered) -> None:
