@@ -10,7 +10,7 @@ Shapes: ``altitude`` broadcasts; ``wavelength`` is 1-D (nm); results have shape
 ``altitude.shape + (len(wavelength),)``.
 """
 
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field, fields, replace
 from typing import Any
 
 import numpy as np
@@ -18,7 +18,11 @@ import numpy as np
 from skyref.atmosphere.coefficients import Coefficient, ConstantCoefficient, coefficient_from_dict
 from skyref.atmosphere.density import DensityProfile, density_from_dict
 from skyref.atmosphere.phase import PhaseFunction, phase_from_dict
-from skyref.errors import InputError, in_range, positive
+from skyref.errors import InputError, checked_keys, in_range, positive
+
+#: The keys of an atmosphere file's top level and of its ``[planet]`` table.
+_FILE_KEYS = ("name", "description", "references", "planet", "constituents")
+_PLANET_KEYS = ("ground_radius", "top_radius", "ground_albedo")
 
 
 def _profile(density: DensityProfile, altitude: np.ndarray) -> np.ndarray:
@@ -63,18 +67,18 @@ class Constituent:
         return data
 
     @classmethod
-    def from_dict(cls, data: dict[str, Any]) -> "Constituent":
-        unknown = set(data) - {"name", "density", "scattering", "absorption", "phase"}
-        if unknown:
-            raise InputError("constituent", sorted(unknown)[0], "unknown field")
+    def from_dict(cls, data: dict[str, Any], where: str = "constituent") -> "Constituent":
+        """The constituent of a ``[[constituents]]`` table; ``where`` is its path in error messages
+        (``constituents[1]``), every key checked (``errors.checked_keys``)."""
+        checked_keys(data, [f.name for f in fields(cls)], where)
         if "name" not in data or "density" not in data:
-            raise InputError("constituent", data, "needs a name and a density")
+            raise InputError(where, data, "needs a name and a density")
         zero = {"type": "constant", "value": 0.0}
         phase = data.get("phase")
-        constituent = cls(name=str(data["name"]), density=density_from_dict(data["density"]),
-                          scattering=coefficient_from_dict(data.get("scattering", zero)),
-                          absorption=coefficient_from_dict(data.get("absorption", zero)),
-                          phase=None if phase is None else phase_from_dict(phase))
+        constituent = cls(name=str(data["name"]), density=density_from_dict(data["density"], f"{where}.density"),
+                          scattering=coefficient_from_dict(data.get("scattering", zero), f"{where}.scattering"),
+                          absorption=coefficient_from_dict(data.get("absorption", zero), f"{where}.absorption"),
+                          phase=None if phase is None else phase_from_dict(phase, f"{where}.phase"))
         if constituent.phase is None and data.get("scattering", zero) != zero:
             raise InputError(f"constituents.{constituent.name}.phase", None,
                              "a scattering constituent needs a phase function")
@@ -139,12 +143,13 @@ class Atmosphere:
 
     @classmethod
     def from_dict(cls, data: dict[str, Any]) -> "Atmosphere":
-        unknown = set(data) - {"name", "description", "references", "planet", "constituents"}
-        if unknown:
-            raise InputError("atmosphere", sorted(unknown)[0], "unknown field")
+        """The atmosphere of a TOML/JSON document (``to_dict``'s layout); an unknown key in any
+        table is an InputError naming it and the nearest valid key (``errors.checked_keys``)."""
+        checked_keys(data, _FILE_KEYS, "")
         planet = data.get("planet")
         if not isinstance(planet, dict):
             raise InputError("planet", planet, "missing [planet] table")
+        checked_keys(planet, _PLANET_KEYS, "planet")
         for key in ("ground_radius", "top_radius"):
             if key not in planet:
                 raise InputError(f"planet.{key}", None, "missing")
@@ -154,6 +159,8 @@ class Atmosphere:
         return cls(name=str(data.get("name", "custom")),
                    ground_radius=planet["ground_radius"], top_radius=planet["top_radius"],
                    ground_albedo=planet.get("ground_albedo", 0.0),
-                   constituents=tuple(Constituent.from_dict(c) for c in constituents),
+                   constituents=tuple(Constituent.from_dict(c, f"constituents[{i}]")
+                                      for i, c in enumerate(constituents)),
                    description=str(data.get("description", "")),
                    references=tuple(data.get("references", ())))
+

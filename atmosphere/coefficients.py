@@ -12,7 +12,7 @@ from typing import Any, Protocol
 
 import numpy as np
 
-from skyref.errors import InputError, finite, non_negative, positive, table
+from skyref.errors import InputError, finite, non_negative, positive, table, typed_from_dict
 
 
 class Coefficient(Protocol):
@@ -85,8 +85,9 @@ class TabulatedCoefficient:
         return {"type": "tabulated", "wavelengths": list(self.wavelengths), "values": list(self.values)}
 
 
-def coefficient_from_dict(data: dict[str, Any]) -> Coefficient:
-    """Build a coefficient from its TOML table, dispatching on ``type``."""
+def coefficient_from_dict(data: dict[str, Any], where: str = "coefficient") -> Coefficient:
+    """Build a coefficient from its TOML table, dispatching on ``type``; ``where`` is the table's
+    path in error messages (``errors.typed_from_dict``)."""
     from skyref.atmosphere.aerosol import TurbidityAerosol
     from skyref.atmosphere.ozone import OzoneAbsorption
     from skyref.atmosphere.rayleigh import RayleighAir
@@ -94,11 +95,4 @@ def coefficient_from_dict(data: dict[str, Any]) -> Coefficient:
     kinds = {"constant": ConstantCoefficient, "power_law": PowerLawCoefficient,
              "tabulated": TabulatedCoefficient, "rayleigh_air": RayleighAir,
              "turbidity": TurbidityAerosol, "ozone": OzoneAbsorption}
-    kind = data.get("type")
-    if kind not in kinds:
-        raise InputError("coefficient.type", kind, f"must be one of {', '.join(kinds)}")
-    fields = {k: (tuple(v) if isinstance(v, list) else v) for k, v in data.items() if k != "type"}
-    try:
-        return kinds[kind](**fields)
-    except TypeError as error:
-        raise InputError("coefficient", data, f"bad fields ({error})") from None
+    return typed_from_dict(data, kinds, where)

@@ -11,7 +11,7 @@ from typing import Any
 
 import numpy as np
 
-from skyref.errors import InputError, positive, table
+from skyref.errors import positive, table, typed_from_dict
 
 
 @dataclass(frozen=True)
@@ -77,17 +77,10 @@ class LayeredDensity:
 DensityProfile = ExponentialDensity | ConstantDensity | LayeredDensity
 
 
-def density_from_dict(data: dict[str, Any]) -> DensityProfile:
-    """Build a profile from its TOML/JSON table, e.g. ``{"type": "exponential", "scale_height": 8000}``."""
-    kind = data.get("type")
-    fields = {k: v for k, v in data.items() if k != "type"}
-    try:
-        if kind == "exponential":
-            return ExponentialDensity(**fields)
-        if kind == "constant":
-            return ConstantDensity(**fields)
-        if kind == "layers":
-            return LayeredDensity(tuple(fields.pop("altitudes")), tuple(fields.pop("values")), **fields)
-    except (TypeError, KeyError) as error:
-        raise InputError("density", data, f"bad fields ({error})") from None
-    raise InputError("density.type", kind, "must be one of exponential, constant, layers")
+_PROFILES = {"exponential": ExponentialDensity, "constant": ConstantDensity, "layers": LayeredDensity}
+
+
+def density_from_dict(data: dict[str, Any], where: str = "density") -> DensityProfile:
+    """Build a profile from its TOML/JSON table, e.g. ``{"type": "exponential", "scale_height": 8000}``;
+    ``where`` is the table's path in error messages (``errors.typed_from_dict``)."""
+    return typed_from_dict(data, _PROFILES, where)

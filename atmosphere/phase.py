@@ -26,7 +26,7 @@ from typing import Any, Protocol
 
 import numpy as np
 
-from skyref.errors import InputError, finite, in_range, table
+from skyref.errors import InputError, finite, in_range, table, typed_from_dict
 
 
 class PhaseFunction(Protocol):
@@ -295,16 +295,7 @@ _PHASES = {"rayleigh": RayleighPhase, "henyey_greenstein": HenyeyGreenstein,
            "cornette_shanks": CornetteShanks, "isotropic": IsotropicPhase, "tabulated": TabulatedPhase}
 
 
-def phase_from_dict(data: dict[str, Any]) -> PhaseFunction:
-    """Build a phase function from its TOML/JSON table, e.g. ``{"type": "henyey_greenstein", "g": 0.8}``."""
-    if not isinstance(data, dict):
-        raise InputError("phase", data, "must be a table")
-    kind = data.get("type")
-    phase = _PHASES.get(kind) if isinstance(kind, str) else None
-    if phase is None:
-        raise InputError("phase.type", kind, f"must be one of {', '.join(_PHASES)}")
-    fields = {k: tuple(v) if isinstance(v, list) else v for k, v in data.items() if k != "type"}
-    try:
-        return phase(**fields)
-    except TypeError as error:
-        raise InputError("phase", data, f"bad fields ({error})") from None
+def phase_from_dict(data: dict[str, Any], where: str = "phase") -> PhaseFunction:
+    """Build a phase function from its TOML/JSON table, e.g. ``{"type": "henyey_greenstein", "g": 0.8}``;
+    ``where`` is the table's path in error messages (``errors.typed_from_dict``)."""
+    return typed_from_dict(data, _PHASES, where)

@@ -320,7 +320,8 @@ def render_job(case: Case, job_dir: str | Path, integrator: str = DEFAULT_INTEGR
 
     integrator_dict(integrator, max_depth, aovs)  # validate before anything is written
     check_integrator(case, integrator)
-    _Plan(spp, target_error, pass_spp, {})
+    planned = _Plan(spp, target_error, pass_spp, {}).plan
+    pass_seed(seed, len(planned) - 1 if planned else 0)  # the seed (and a fixed plan's passes) checked
     use_mode(case.mode, device)  # a device that is missing here fails before the folder is made
     job_dir = Path(job_dir)
     description = _description(case, integrator, max_depth, seed, aovs)

@@ -12,6 +12,7 @@ Rec.709 by ``skyref.atmosphere.spectrum`` (DESIGN.md, "Radiometry and units").
 """
 
 import math
+import numbers
 import time
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
@@ -30,6 +31,11 @@ DEFAULT_PASS_SPP = 64
 #: The integrator references are rendered with unless another is asked for (``scenes.sky.INTEGRATORS``).
 DEFAULT_INTEGRATOR = "fast"
 MIN_PASSES = 4
+#: Base seeds are integers 0 ≤ seed < SEED_LIMIT and a render has at most PASS_LIMIT passes: then the
+#: pass seeds seed·2¹⁶ + pass (``pass_seed``, on which existing references and caches depend bitwise)
+#: of two different (seed, pass) never collide.
+SEED_LIMIT = 2 ** 16
+PASS_LIMIT = 2 ** 16
 #: The sensors' sampler: Mitsuba's correlated multi-jittered sampler, each 2D dimension a
 #: jittered k × m grid whose 1D projections are stratified too, each dimension shuffled by its
 #: own per-pixel permutation (so samples are uniform and dimensions independent: unbiased, and
@@ -75,13 +81,30 @@ def pass_plan(spp: int, pass_spp: int = DEFAULT_PASS_SPP) -> list[int]:
     if not isinstance(spp, int) or spp < MIN_PASSES:
         raise InputError("spp", spp, f"must be an integer >= {MIN_PASSES} (one sample per pass at least)")
     size = pass_size(min(pass_spp, spp // MIN_PASSES))
-    return [size] * math.ceil(spp / size)
+    count = math.ceil(spp / size)
+    if count > PASS_LIMIT:
+        raise InputError("spp", spp, f"needs {count} passes of {size} spp, more than the {PASS_LIMIT} a render "
+                                     "may have (raise pass_spp)")
+    return [size] * count
+
+
+def check_seed(seed: Any, field: str = "seed") -> int:
+    """``seed`` if it is an integer 0 ≤ seed < 2¹⁶ (``SEED_LIMIT``), else InputError naming ``field``."""
+    if isinstance(seed, bool) or not isinstance(seed, numbers.Integral) or not 0 <= seed < SEED_LIMIT:
+        raise InputError(field, seed, f"must be an integer in [0, {SEED_LIMIT - 1}] "
+                                      f"(pass seeds are seed * {PASS_LIMIT} + pass)")
+    return int(seed)
 
 
 def pass_seed(seed: int, index: int) -> int:
-    """The Mitsuba seed of pass ``index`` of a render with base ``seed``: distinct for every
-    (seed, pass) with fewer than 2¹⁶ passes, so references of nearby seeds share no pass."""
-    return (seed * 0x10000 + index) % 2 ** 32
+    """The Mitsuba seed of pass ``index`` of a render with base ``seed``: seed·2¹⁶ + index, distinct
+    for every (seed, pass), since every route to a pass comes here and InputError refuses a seed
+    outside [0, 2¹⁶) (``check_seed``) or a pass index outside [0, 2¹⁶) (``PASS_LIMIT``)."""
+    check_seed(seed)
+    if not 0 <= index < PASS_LIMIT:
+        raise InputError("passes", index + 1, f"a render may have at most {PASS_LIMIT} passes "
+                                              "(ask for fewer samples or raise pass_spp)")
+    return seed * 0x10000 + index
 
 
 def merge_passes(spp: list[int], radiance: list[np.ndarray], xyz: list[np.ndarray] | None = None
@@ -182,6 +205,7 @@ def render_case(case: Case, spp: int, integrator: str = DEFAULT_INTEGRATOR, max_
     from skyref.scenes.sky import integrator_dict, sky_scene
 
     plan = pass_plan(spp, pass_spp)
+    pass_seed(seed, first_pass + len(plan) - 1)  # the seed and the last pass checked before any work
     use_mode(case.mode, device)
     start = time.perf_counter()
     scene = sky_scene(case, integrator_dict(integrator, max_depth, aovs))

@@ -217,8 +217,9 @@ def _render(args: argparse.Namespace) -> int:
     from skyref.scenes.case import Case
     from skyref.scenes.preview import preview_path, write_preview
     from skyref.scenes.job import render_job
-    from skyref.scenes.render import write_rendered
+    from skyref.scenes.render import check_seed, write_rendered
 
+    check_seed(args.seed, "--seed")
     output = Path(args.output)
     if output.suffix.lower() != ".exr":
         raise InputError("--output", args.output, "must end in .exr")
@@ -326,7 +327,8 @@ def _add_render_options(command: argparse.ArgumentParser) -> None:
                          help="Mitsuba's CPU llvm variants (default) or its CUDA variants on an NVIDIA GPU")
     _all_threads_argument(command)
     command.add_argument("--max-depth", type=int, default=-1, help="-1: unbounded; 2: single scattering")
-    command.add_argument("--seed", type=int, default=0)
+    command.add_argument("--seed", type=int, default=0,
+                         help="base seed, 0 to 65535 (default 0): pass i is rendered with seed * 65536 + i")
     command.add_argument("--output", required=True, metavar="FILE.exr")
     command.add_argument("--quiet", action="store_true", help="no progress bar or summary line")
 

@@ -3,7 +3,11 @@
 The command line prints ``str(error)`` as a single line and exits with code 2.
 """
 
+import dataclasses
+import difflib
 import math
+import reprlib
+from collections.abc import Iterable, Mapping
 from typing import Any
 
 
@@ -64,3 +68,70 @@ def table(x_field: str, xs: Any, y_field: str, ys: Any, *, minimum: int = 2,
     if any(b <= a for a, b in zip(xs_checked, xs_checked[1:])):
         raise InputError(x_field, list(xs), "must increase strictly")
     return xs_checked, ys_checked
+
+
+_REPR = reprlib.Repr()
+_REPR.maxlevel = 2
+
+
+class _Abbreviated:
+    """A table or array shown in a message by ``reprlib`` (a few items, then ``...``), so that a
+    misspelt ``[[constituents]]`` full of tabulated values still gives a short line."""
+
+    def __init__(self, value: Any):
+        self.value = value
+
+    def __repr__(self) -> str:
+        return _REPR.repr(self.value)
+
+
+def _shown(value: Any) -> Any:
+    """``value`` as a message shows it: tables and arrays abbreviated."""
+    return _Abbreviated(value) if isinstance(value, (dict, list)) else value
+
+
+def _nearest(name: Any, valid: Iterable[str]) -> str | None:
+    """The valid name nearest to ``name`` (difflib's close matches), or None if none is near."""
+    near = difflib.get_close_matches(name, sorted(valid), n=1) if isinstance(name, str) else []
+    return near[0] if near else None
+
+
+def checked_keys(data: Any, allowed: Iterable[str], where: str) -> dict[str, Any]:
+    """``data`` if it is a table (a dict) whose keys are all in ``allowed``, else InputError.
+
+    ``where`` is the table's path in the file: "" for the top level, ``planet``,
+    ``constituents[1].density`` (constituents counted from 0). The error names the first unknown
+    key in file order by its path (``planet.ground_albdo``) and the nearest allowed key, e.g.
+    ``planet.ground_albdo = 0.9: unknown key (did you mean ground_albedo?)``.
+    """
+    if not isinstance(data, dict):
+        raise InputError(where or "atmosphere", _shown(data), "must be a table")
+    allowed = set(allowed)
+    for key, value in data.items():
+        if key not in allowed:
+            near = _nearest(key, allowed)
+            hint = f"did you mean {near}?" if near else f"valid keys: {', '.join(sorted(allowed)) or 'none'}"
+            raise InputError(f"{where}.{key}" if where else key, _shown(value),
+                             f"unknown {'key' if where else 'top-level key'} ({hint})")
+    return data
+
+
+def typed_from_dict(data: Any, kinds: Mapping[str, type], where: str) -> Any:
+    """The object a typed table describes: ``kinds[data["type"]](**other keys)`` (a dataclass;
+    arrays become tuples). InputError if ``data`` is not a table, its type is not one of
+    ``kinds`` (``where.type``, with the nearest type), a key is not a field of that type
+    (``checked_keys``) or a field is missing (``where``)."""
+    if not isinstance(data, dict):
+        raise InputError(where, _shown(data), "must be a table")
+    kind = data.get("type")
+    if not isinstance(kind, str) or kind not in kinds:
+        near = _nearest(kind, kinds)
+        hint = f" (did you mean {near}?)" if near else ""
+        raise InputError(f"{where}.type", kind, f"must be one of {', '.join(kinds)}{hint}")
+    cls = kinds[kind]
+    checked_keys(data, {"type", *(f.name for f in dataclasses.fields(cls) if f.init)}, where)
+    fields = {k: tuple(v) if isinstance(v, list) else v for k, v in data.items() if k != "type"}
+    try:
+        return cls(**fields)
+    except TypeError as error:
+        raise InputError(where, _shown(data), f"bad fields ({error})") from None

@@ -119,6 +119,8 @@ def test_all_threads_renders_the_same_samples_on_every_thread(tmp_path, monkeypa
     (["--sun-elevation", "95", "--output", "x.exr"], "--sun-elevation"),
     (["--albedo", "1.5", "--output", "x.exr"], "--albedo"),
     (["--spp", "2", "--output", "x.exr"], "spp"),
+    (["--seed", "65536", "--output", "x.exr"], "--seed = 65536: must be an integer in [0, 65535]"),
+    (["--seed", "-1", "--output", "x.exr"], "--seed = -1: must be an integer in [0, 65535]"),
 ])
 def test_render_sky_bad_input_is_one_line_and_exit_2(change, needle, capsys, tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
@@ -132,6 +134,20 @@ def test_render_sky_bad_input_is_one_line_and_exit_2(change, needle, capsys, tmp
     err = capsys.readouterr().err
     assert needle in err and len(err.strip().splitlines()) == 1
     assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize("command", [["presets", "--toml"], RENDER + ["--output", "x.exr", "--atmosphere"]])
+def test_an_unknown_key_in_an_atmosphere_file_is_one_line_and_exit_2(command, capsys, tmp_path, monkeypatch):
+    """Strict TOML (issue 15): the typo ``ground_albdo`` once rendered with albedo 0 and exit 0."""
+    mine = tmp_path / "mine.toml"
+    assert main(["presets", "--toml", "earth-bruneton"]) == 0
+    mine.write_text(capsys.readouterr().out.replace("ground_albedo", "ground_albdo"))
+    monkeypatch.chdir(tmp_path)
+    assert main(command + [str(mine)]) == 2
+    captured = capsys.readouterr()
+    assert captured.err == ("skyref: error: planet.ground_albdo = 0.1: unknown key "
+                            "(did you mean ground_albedo?)\n") and captured.out == ""
+    assert list(tmp_path.iterdir()) == [mine]
 
 
 def test_a_missing_cuda_device_is_one_line_and_exit_2(capsys, tmp_path):

@@ -43,8 +43,8 @@ def test_dict_round_trip():
 
 @pytest.mark.parametrize("edit, field", [
     (lambda d: d["planet"].pop("top_radius"), "planet.top_radius"),
-    (lambda d: d.update(colour="blue"), "atmosphere"),
-    (lambda d: d["constituents"][0].update(colour="blue"), "constituent"),
+    (lambda d: d.update(colour="blue"), "colour"),
+    (lambda d: d["constituents"][0].update(colour="blue"), "constituents[0].colour"),
     (lambda d: d["constituents"][1].pop("phase"), "constituents.haze.phase"),
     (lambda d: d["planet"].update(ground_radius=-1.0), "planet.ground_radius"),
 ])

@@ -31,7 +31,7 @@ def test_round_trip(coefficient):
     ({"type": "power_law", "value": 1.0, "wavelength": 0.0, "exponent": 4.0}, "coefficient.wavelength"),
     ({"type": "tabulated", "wavelengths": [500.0, 400.0], "values": [1.0, 1.0]}, "coefficient.wavelengths"),
     ({"type": "magic"}, "coefficient.type"),
-    ({"type": "constant", "valu": 1.0}, "coefficient"),
+    ({"type": "constant", "valu": 1.0}, "coefficient.valu"),
 ])
 def test_bad_coefficients_name_the_field(table, field):
     with pytest.raises(InputError) as error:

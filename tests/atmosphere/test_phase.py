@@ -184,7 +184,7 @@ def test_from_dict_examples():
     (lambda: phase_from_dict({"type": "mie"}), "phase.type"),
     (lambda: phase_from_dict({"g": 0.5}), "phase.type"),
     (lambda: phase_from_dict({"type": "henyey_greenstein"}), "phase"),
-    (lambda: phase_from_dict({"type": "isotropic", "g": 0.5}), "phase"),
+    (lambda: phase_from_dict({"type": "isotropic", "g": 0.5}), "phase.g"),
     (lambda: phase_from_dict("isotropic"), "phase"),
 ])
 def test_bad_input_names_the_field(make, field):

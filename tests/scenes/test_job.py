@@ -162,6 +162,16 @@ def test_job_folder_of_another_job_or_plan_is_refused(tmp_path):
     assert not (tmp_path / "bad").exists()  # nothing written for a bad request
 
 
+@pytest.mark.parametrize("seed", [65536, -1])
+def test_a_seed_outside_the_range_is_refused_before_the_folder_is_made(seed, tmp_path):
+    for request in ({"spp": 16, "pass_spp": 4}, {"target_error": 0.1}):
+        with pytest.raises(InputError, match=r"seed = .*\[0, 65535\]"):
+            render_job(CASE, tmp_path / "job", seed=seed, **request)
+    with pytest.raises(InputError, match="passes"):
+        PassJob(CASE.to_dict(), "fast", -1, 0, 65536, 1).mitsuba_seed  # a target error's 65537th pass
+    assert list(tmp_path.iterdir()) == []
+
+
 def test_merge_and_estimate():
     images = [np.full((1, 2, 3), v) for v in (1.0, 2.0, 3.0)]
     mean, stderr, xyz = merge_passes([1, 1, 2], images, images)

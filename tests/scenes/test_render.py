@@ -1,11 +1,16 @@
-"""Pass planning (scenes/render.py) against the sampler Mitsuba actually runs."""
+"""Pass planning (scenes/render.py) against the sampler Mitsuba actually runs, and the pass seeds."""
+
+import math
 
 import mitsuba as mi
 import pytest
 
+from skyref.atmosphere import load_atmosphere
 from skyref.errors import InputError
 from skyref.plugins import use_mode
-from skyref.scenes.render import MIN_PASSES, SAMPLER, pass_plan, pass_size, sampler_count
+from skyref.scenes.case import Case
+from skyref.scenes.render import (MIN_PASSES, PASS_LIMIT, SAMPLER, SEED_LIMIT, check_seed, pass_plan, pass_seed,
+                                  pass_size, render_case, sampler_count)
 
 
 def test_sampler_count_is_what_mitsuba_uses():
@@ -32,3 +37,47 @@ def test_pass_size_is_the_largest_count_the_sampler_keeps():
 def test_too_few_samples_are_refused():
     with pytest.raises(InputError):
         pass_plan(MIN_PASSES - 1)
+
+
+def test_pass_seeds_keep_their_formula():
+    """seed·2¹⁶ + pass: existing references and caches depend on it bitwise."""
+    assert pass_seed(0, 0) == 0 and pass_seed(3, 5) == 3 * 65536 + 5
+    assert pass_seed(SEED_LIMIT - 1, PASS_LIMIT - 1) == 2 ** 32 - 1  # the largest of the range, no wrap
+
+
+@pytest.mark.parametrize("seed", [SEED_LIMIT, -1, 2 ** 63, 1.0, True, "3"])
+def test_a_seed_outside_the_range_is_refused(seed):
+    with pytest.raises(InputError, match=r"seed = .*: must be an integer in \[0, 65535\]"):
+        pass_seed(seed, 0)
+    with pytest.raises(InputError, match=r"^--seed = "):
+        check_seed(seed, "--seed")
+
+
+def test_more_passes_than_the_seeds_allow_are_refused():
+    with pytest.raises(InputError, match="65536 passes"):
+        pass_seed(0, PASS_LIMIT)
+    assert len(pass_plan(PASS_LIMIT * 64, 64)) == PASS_LIMIT
+    with pytest.raises(InputError, match=r"^spp = .*needs 65537 passes"):
+        pass_plan(PASS_LIMIT * 64 + 1, 64)
+    with pytest.raises(InputError, match="passes"):
+        pass_plan(10 ** 18)  # refused before a list of 10¹⁶ passes is made
+
+
+def test_render_case_checks_the_seed_before_any_work(monkeypatch):
+    import skyref.scenes.sky as sky
+
+    monkeypatch.setattr(sky, "sky_scene", lambda *args: pytest.fail("a scene was built"))
+    case = Case(load_atmosphere("earth-bruneton"), math.radians(10.0), camera={"projection": "latlong", "width": 4,
+                                                                               "height": 2})
+    for seed in (SEED_LIMIT, -1):
+        with pytest.raises(InputError, match="seed"):
+            render_case(case, 4, seed=seed)
+    with pytest.raises(InputError, match="passes"):  # a continuation past the last pass seed
+        render_case(case, 4, seed=0, first_pass=PASS_LIMIT - 3)
+
+
+def test_the_largest_seed_renders():
+    case = Case(load_atmosphere("earth-bruneton"), math.radians(10.0), camera={"projection": "latlong", "width": 4,
+                                                                               "height": 2})
+    rendered = render_case(case, 4, seed=SEED_LIMIT - 1, max_depth=2)
+    assert rendered.radiance.shape == (2, 4, 3) and rendered.record["seed"] == SEED_LIMIT - 1
