@@ -59,10 +59,11 @@ scattering) with Russian roulette from ``rr_depth`` (survival min(max W/``ROULET
 ``MAX_SURVIVAL``) of the MIS-weighted throughput W, the path's weight divided by it: unbiased). A ray
 that misses the atmosphere adds nothing (the sun disk is a delta, never seen).
 
-Splitting (``split`` K, default ``split_count``): the camera segment's next collision x₁ starts K
-continuations instead of one, each drawn afresh from x₁ (direction, then the rest of the path) with
-the path's throughput at x₁ divided by K, one after the other in the same lane; the camera segment's
-sun collision is counted once. The average of K independent, identically distributed estimates of
+Splitting (``split`` K, default ``split_count``): the camera segment's next collision x₁ (or its
+ground point, where it took the ground branch; not a scene shape's) starts K continuations instead
+of one, each drawn afresh from x₁ (direction, then the rest of the path) with the path's throughput
+at x₁ divided by K, one after the other in the same lane; the camera segment's sun estimate is
+counted once. The average of K independent, identically distributed estimates of
 L_more(x₁) is unbiased. Russian roulette compares K·W, the throughput the path would have without
 the split, so a continuation is ended no sooner than an unsplit path would be. Forced collisions
 give every path about ``rr_depth`` segments whatever it carries, so a continuation costs about as
@@ -647,6 +648,7 @@ class FastCore:
         active = mi.Bool(active)
         splits = dr.zeros(mi.UInt32, width)
         split_path = dr.zeros(mi.Bool, width)
+        first_ground = dr.zeros(mi.Bool, width)
         first = (dr.zeros(mi.Vector3d, width), dr.zeros(mi.Vector3f, width), mi.UnpolarizedSpectrum(throughput),
                  mi.UnpolarizedSpectrum(ratios), [dr.zeros(mi.UnpolarizedSpectrum, width) for _ in self.atm.profiles])
         while active | (splits > 0):
@@ -692,19 +694,21 @@ class FastCore:
             active &= depth + 1 < self.max_depth
             constituents = c.next_constituents
             if self.split_count > 1:
-                vertex = active & camera & ~on_surface
+                vertex = active & camera & ~on_shape
                 throughput[vertex] *= 1.0 / self.split_count
                 splits[vertex] = self.split_count - 1
                 split_path |= vertex
+                first_ground = dr.select(vertex, on_ground, first_ground)
                 first = self.path_state(vertex, first, (q, d32, throughput, ratios, constituents))
                 restart = ~active & (splits > 0)
                 splits[restart] -= 1
                 q, d32, throughput, ratios, constituents = self.path_state(restart, (q, d32, throughput, ratios,
                                                                                      constituents), first)
                 depth[restart] = 1
-                on_surface &= ~restart
-                on_ground &= ~restart
+                on_ground = dr.select(restart, first_ground, on_ground)
+                on_surface = dr.select(restart, first_ground, on_surface)
                 on_shape &= ~restart
+                normal[restart] = dr.normalize(q)
                 active |= restart
             u1 = sampler.next_1d()
             u2 = sampler.next_2d()

@@ -355,14 +355,18 @@ def test_split_count_spends_a_clear_earth_sample_on_cheap_atmospheres():
 
 
 def test_splitting_keeps_the_estimate():
-    """Three continuations per camera sample against one, all orders (Russian roulette on K·W): the
-    same radiance within the Student-t/χ² bounds, and the split side's variance lower per sample."""
+    """Three continuations per camera sample against one, all orders (Russian roulette on K·W), over a
+    lit ground (views down split at the ground point): the same radiance within the Student-t/χ²
+    bounds, and the split side's standard error lower per sample (not in every view: near the sun
+    single scattering carries the light)."""
     setup_mode("rgb")
-    case = directions_case([(5, 0), (30, 90), (60, 180), (85, 0)], 10.0)
-    one = render(case, {**fast_dict(case, -1), "split": 1}, spp=1024, passes=16)
-    three = render(case, {**fast_dict(case, -1), "split": 3}, spp=1024, passes=16, seed=2)
+    case = directions_case([(5, 0), (30, 90), (60, 180), (85, 0), (-10, 90), (-45, 0)], 10.0,
+                           atmosphere=EARTH.with_albedo(0.3))
+    lit = {"ground_albedo": 0.3, "max_depth": -1}
+    one = render(case, {**fast_dict(case, -1), **lit, "split": 1}, spp=1024, passes=16)
+    three = render(case, {**fast_dict(case, -1), **lit, "split": 3}, spp=1024, passes=16, seed=2)
     z = (three[0] - one[0]) / np.hypot(three[1], one[1])
     print(f"split 3 vs 1: z {np.round(z, 2).tolist()}, stderr ratio {np.round(three[1] / one[1], 2).tolist()}")
     assert agrees(z), z
     assert not agrees((three[0] * 1.03 - one[0]) / np.hypot(three[1], one[1]))
-    assert np.all(three[1] < one[1])
+    assert np.median(three[1] / one[1]) < 0.85  # each ratio is itself a 16-pass estimate
