@@ -27,7 +27,7 @@ from typing import Any
 
 import numpy as np
 
-from skyref.atmosphere.models.base import NotCovered, mode_radiance
+from skyref.atmosphere.models.base import NotCovered, checked_output, mode_radiance, model_call
 from skyref.atmosphere.optical_depth import sun_transmittance
 from skyref.atmosphere.spectrum import chromaticity_uv, cie_y_normalisation, rec709_to_xyz, xyz_to_rec709
 from skyref.errors import InputError
@@ -107,16 +107,23 @@ def direct_sun(atmosphere: Any, sun_elevations_deg, observer_altitude: float = 2
 def model_direct_sun(model: Any, atmosphere: Any, sun_elevations_deg, observer_altitude: float = 2.0,
                      mode: str = "rgb") -> DirectSun:
     """``direct_sun`` from a SUN model's ``sun_transmittance(case)``; NaN rows where it is NotCovered,
-    with its reasons in ``not_covered``."""
-    cases = [sunlight_case(atmosphere, e, observer_altitude, mode) for e in _elevations(sun_elevations_deg)]
+    with its reasons in ``not_covered``. ModelError if the model raises or returns anything but
+    (nλ,) finite values ≥ 0, naming the sunlight Case as "sunlight ATMOSPHERE MODE, sun E°,
+    observer A m"."""
+    elevations = _elevations(sun_elevations_deg)
+    cases = [sunlight_case(atmosphere, e, observer_altitude, mode) for e in elevations]
 
-    def row(case: Case) -> tuple[np.ndarray, str | None]:
+    def row(case: Case, elevation: float) -> tuple[np.ndarray, str | None]:
+        case_id = f"sunlight {getattr(atmosphere, 'name', 'atmosphere')} {mode}, sun {elevation:g}°, " \
+                  f"observer {observer_altitude:g} m"
         try:
-            return np.asarray(model.sun_transmittance(case), dtype=float), None
+            with model_call(model, case_id, "sun_transmittance"):
+                values = model.sun_transmittance(case)
         except NotCovered as reason:
             return np.full(len(case.wavelengths), np.nan), reason.reason
+        return checked_output(model, case_id, "sun_transmittance", values, (len(case.wavelengths),)), None
 
-    rows = [row(c) for c in cases]
+    rows = [row(c, e) for c, e in zip(cases, elevations)]
     return _direct_sun(cases, np.array([r[0] for r in rows]), tuple(r[1] for r in rows))
 
 

@@ -1,15 +1,19 @@
 """The ``skyref`` command line (CONTRACT.md).
 
-Exit codes: 0 success, 1 a failed check, 2 bad input (one line naming the bad
-value, no traceback).
+Exit codes (``skyref.errors.EXIT_CODES``): 0 success; 1 a failed check or a regression; 2 bad
+input (``InputError``); 3 a model that raised or returned bad values (``ModelError``); 130 an
+interruption (Ctrl-C), which says what finished work was kept and how to resume. Each error is
+one line on stderr, without a traceback.
 """
 
 import argparse
 import os
 import sys
-from collections.abc import Sequence
+from collections.abc import Callable, Iterator, Sequence
+from contextlib import contextmanager
+from pathlib import Path
 
-from skyref.errors import InputError
+from skyref.errors import EXIT_CODES, InputError, Interrupted, interruption
 from skyref.scenes.case import AERIAL_SCENES
 
 
@@ -44,11 +48,17 @@ def _models(args: argparse.Namespace) -> int:
     return 0
 
 
+def _named_models(names: list[str] | None) -> list:
+    """The models ``--model`` names, or every built-in model: each checked (``base.check_model``),
+    each once and no two of one name (InputError otherwise), before any work."""
+    from skyref.atmosphere.models import BUILT_IN, get_model, unique_models
+
+    return unique_models([get_model(name) for name in names or BUILT_IN])
+
+
 def _models_with(capability: str, names: list[str] | None) -> list:
     """The named models, or every built-in model, that have ``capability``."""
-    from skyref.atmosphere.models import BUILT_IN, get_model
-
-    return [m for m in (get_model(name) for name in names or BUILT_IN) if capability in m.capabilities]
+    return [m for m in _named_models(names) if capability in m.capabilities]
 
 
 def _sky_models(names: list[str] | None) -> list:
@@ -88,9 +98,10 @@ def _score(args: argparse.Namespace) -> int:
     from skyref.validate.report import write_report
     from skyref.files import write_json
 
+    models = _sky_models(args.model)
     reference = read_reference(args.reference)
     case = Case.from_dict(reference.case)
-    result = case_result(Path(args.reference).stem, case, reference, _sky_models(args.model))
+    result = case_result(Path(args.reference).stem, case, reference, models)
     scores = {**result.to_json(), "reference": str(args.reference), "case": reference.case}
     print(format_leaderboards([result]))
     if args.json:
@@ -126,11 +137,52 @@ def _run_suite(cases: list, out: str, models: list, images: str | None, quiet: b
         if not quiet:
             print(f"  {case_id}: reference {what}, scored", flush=True)
 
-    results = run_suite(cases, out, models, Path(images) if images else None, progress, scheduler, sun_models,
-                        document, deterministic=not all_threads)
+    if images:
+        _check_engine_name(Path(images), models + (sun_models or []))
+    with _resumable(lambda: _kept_references(Path(out) / "references"),
+                    "rerun the same command to resume: the kept references are reused"):
+        results = run_suite(cases, out, models, Path(images) if images else None, progress, scheduler, sun_models,
+                            document, deterministic=not all_threads)
     print(format_leaderboards(results))
     print(f"report: {Path(out) / 'report.html'}")
     return suite_scores(results)
+
+
+def _check_engine_name(folder: Path, models: list) -> None:
+    """InputError if the engine's images (scored as a model named after their folder) would take the
+    name of a model scored with them."""
+    name = folder.name or "engine"
+    if name in {model.name for model in models}:
+        raise InputError("--model-images", str(folder), f"is scored as a model named {name!r}, the name of a "
+                         "model scored with it: rename the folder")
+
+
+@contextmanager
+def _resumable(kept: Callable[[], str], resume: str) -> Iterator[None]:
+    """Turn an interruption (Ctrl-C: ``skyref.errors.interruption``) of the block into
+    ``Interrupted(kept(), resume)``: what finished work was kept and how to go on from it."""
+    try:
+        yield
+    except BaseException as error:
+        if interruption(error):
+            raise Interrupted(kept(), resume) from None
+        raise
+
+
+def _kept_passes(job_dir: Path) -> str:
+    """What an interrupted render kept: the finished passes in its job folder (``scenes.job``)."""
+    passes = sorted(int(p.stem.split("_")[1]) for p in job_dir.glob("pass_*.npz")) if job_dir.is_dir() else []
+    if not passes:
+        return f"no finished pass was kept (job folder {job_dir})"
+    span = f"pass {passes[0]}" if len(passes) == 1 else f"passes {passes[0]} to {passes[-1]}"
+    return f"{len(passes)} finished pass{'es' * (len(passes) != 1)} ({span}) kept in {job_dir}"
+
+
+def _kept_references(folder: Path) -> str:
+    """What an interrupted suite or experiment kept: the finished references in its cache folder
+    (the Case being rendered is lost)."""
+    count = len(list(folder.glob("*.exr"))) if folder.is_dir() else 0
+    return f"{count} finished reference{'s' * (count != 1)} kept in {folder}"
 
 
 def _suite(args: argparse.Namespace) -> int:
@@ -199,8 +251,10 @@ def _experiment(args: argparse.Namespace) -> int:
 
     output = _output_folder(args.output)
     print(f"skyref experiment {args.name} ({'quick' if args.quick else 'full'})", flush=True)
-    result, path = run_experiment(args.name, output, args.quick, lambda line: print(line, flush=True),
-                                  deterministic=not args.all_threads)
+    with _resumable(lambda: _kept_references(output / "references"),
+                    "rerun the same command to resume: the kept references are reused"):
+        result, path = run_experiment(args.name, output, args.quick, lambda line: print(line, flush=True),
+                                      deterministic=not args.all_threads)
     for finding in result.findings:
         print(f"- {finding}")
     report = write_report(output / "experiments.html", [], title="skyref research experiments")
@@ -249,10 +303,11 @@ def _render(args: argparse.Namespace) -> int:
         raise InputError("--target-error", args.target_error, "give --spp or --target-error, not both")
     spp = (scene.spp if scene else 256) if args.spp is None and args.target_error is None else args.spp
     job_dir = Path(args.job) if args.job else output.with_name(output.name + ".job")
-    rendered = render_job(case, job_dir, args.integrator, args.max_depth, args.seed, spp=spp,
-                          target_error=args.target_error, pass_spp=args.pass_spp, scheduler=args.scheduler,
-                          device=args.device, aovs=args.aovs or args.scene is not None,
-                          deterministic=not args.all_threads, progress=_job_progress(args.quiet))
+    with _resumable(lambda: _kept_passes(job_dir), "rerun the same command to resume from them"):
+        rendered = render_job(case, job_dir, args.integrator, args.max_depth, args.seed, spp=spp,
+                              target_error=args.target_error, pass_spp=args.pass_spp, scheduler=args.scheduler,
+                              device=args.device, aovs=args.aovs or args.scene is not None,
+                              deterministic=not args.all_threads, progress=_job_progress(args.quiet))
     write_rendered(output, case, rendered)
     write_preview(preview_path(output), rendered.radiance)
     if not args.quiet:
@@ -425,10 +480,18 @@ def main(argv: Sequence[str] | None = None) -> int:
 
     args = parser().parse_args(argv)
     try:
-        return args.run(args)
-    except InputError as error:
-        print(f"skyref: error: {error}", file=sys.stderr)
-        return 2
+        try:
+            return args.run(args)
+        except BaseException as error:  # an interruption outside a resumable block kept nothing
+            if interruption(error) and not isinstance(error, Interrupted):
+                raise Interrupted("nothing was kept", "rerun the command") from None
+            raise
+    except tuple(EXIT_CODES) as error:
+        interrupted = isinstance(error, Interrupted)
+        if interrupted and sys.stderr.isatty():
+            print(file=sys.stderr)  # below a progress line rewritten in place
+        print(f"skyref: {'' if interrupted else 'error: '}{error}", file=sys.stderr)
+        return next(code for kind, code in EXIT_CODES.items() if isinstance(error, kind))
     except LLVMError as error:
         print(f"skyref: error: {error}", file=sys.stderr)
         return 1

@@ -1,6 +1,10 @@
-"""One error type for bad user input, and the small checks that raise it.
+"""The error types the command line turns into one line and an exit code, and the small checks
+that raise them.
 
-The command line prints ``str(error)`` as a single line and exits with code 2.
+Exit codes (``EXIT_CODES``; CONTRACT.md): 0 success; 1 a failed check or a regression; 2 bad input
+(``InputError``); 3 a model that raised or returned bad values (``ModelError``); 130 an interruption
+(Ctrl-C: ``Interrupted``, saying what was kept and how to resume). The command line prints
+``str(error)`` as a single line, without a traceback.
 """
 
 import dataclasses
@@ -17,7 +21,52 @@ class InputError(ValueError):
     def __init__(self, field: str, value: Any, reason: str):
         self.field = field
         self.value = value
+        self.reason = reason
         super().__init__(f"{field} = {value!r}: {reason}")
+
+
+def one_line(text: Any, limit: int = 300) -> str:
+    """``text`` as one line: its lines joined by " / ", cut to ``limit`` characters."""
+    joined = " / ".join(part.strip() for part in str(text).splitlines() if part.strip())
+    return joined if len(joined) <= limit else joined[:limit - 3] + "..."
+
+
+class ModelError(Exception):
+    """A model raised, or returned values that break its interface (``atmosphere.models.base``), on
+    one Case: exit code 3. ``what`` says what was wrong (the exception, or the shape got and
+    expected, or how many values were NaN or negative)."""
+
+    def __init__(self, model: str, case_id: str, what: str):
+        self.model = model
+        self.case_id = case_id
+        self.what = one_line(what)
+        super().__init__(f"model {model} on Case {case_id}: {self.what}")
+
+
+class Interrupted(Exception):
+    """The work was interrupted (Ctrl-C): exit code 130. ``kept`` says what finished work was kept,
+    ``resume`` how to go on from it."""
+
+    def __init__(self, kept: str, resume: str):
+        self.kept = kept
+        self.resume = resume
+        super().__init__(f"interrupted; {kept}; {resume}")
+
+
+#: The exit code of each error type; 0 is success and 1 a failed check or a regression.
+EXIT_CODES = {InputError: 2, ModelError: 3, Interrupted: 130}
+
+
+def interruption(error: BaseException) -> bool:
+    """Whether ``error`` is a KeyboardInterrupt or was caused by one: Mitsuba's render turns the
+    KeyboardInterrupt of Ctrl-C into a RuntimeError whose ``__cause__`` it is."""
+    seen = set()
+    while error is not None and id(error) not in seen:
+        if isinstance(error, KeyboardInterrupt):
+            return True
+        seen.add(id(error))
+        error = error.__cause__ or error.__context__
+    return False
 
 
 def finite(field: str, value: Any) -> float:
@@ -90,7 +139,7 @@ def _shown(value: Any) -> Any:
     return _Abbreviated(value) if isinstance(value, (dict, list)) else value
 
 
-def _nearest(name: Any, valid: Iterable[str]) -> str | None:
+def nearest(name: Any, valid: Iterable[str]) -> str | None:
     """The valid name nearest to ``name`` (difflib's close matches), or None if none is near."""
     near = difflib.get_close_matches(name, sorted(valid), n=1) if isinstance(name, str) else []
     return near[0] if near else None
@@ -109,7 +158,7 @@ def checked_keys(data: Any, allowed: Iterable[str], where: str) -> dict[str, Any
     allowed = set(allowed)
     for key, value in data.items():
         if key not in allowed:
-            near = _nearest(key, allowed)
+            near = nearest(key, allowed)
             hint = f"did you mean {near}?" if near else f"valid keys: {', '.join(sorted(allowed)) or 'none'}"
             raise InputError(f"{where}.{key}" if where else key, _shown(value),
                              f"unknown {'key' if where else 'top-level key'} ({hint})")
@@ -125,7 +174,7 @@ def typed_from_dict(data: Any, kinds: Mapping[str, type], where: str) -> Any:
         raise InputError(where, _shown(data), "must be a table")
     kind = data.get("type")
     if not isinstance(kind, str) or kind not in kinds:
-        near = _nearest(kind, kinds)
+        near = nearest(kind, kinds)
         hint = f" (did you mean {near}?)" if near else ""
         raise InputError(f"{where}.type", kind, f"must be one of {', '.join(kinds)}{hint}")
     cls = kinds[kind]

@@ -1,5 +1,7 @@
-"""Session-wide test settings: model tables are cached in a per-run folder, never in ~/.cache."""
+"""Session-wide test settings (model tables are cached in a per-run folder, never in ~/.cache) and
+the helpers of the command-line tests: a made-up reference EXR and the one-line error check."""
 
+import numpy as np
 import pytest
 
 
@@ -8,3 +10,29 @@ def _model_tables_folder(tmp_path_factory):
     with pytest.MonkeyPatch.context() as patch:
         patch.setenv("SKYREF_TABLES", str(tmp_path_factory.mktemp("tables")))
         yield
+
+
+@pytest.fixture(scope="session")
+def made_up_reference(tmp_path_factory):
+    """``write(name, case, radiance)``: the path of a made-up but well-formed reference EXR
+    ``NAME.exr`` of ``case`` with ``radiance`` (H, W, 3) and a 2 % standard error, recorded as 16 spp
+    of volpathmis in 4 passes; nothing is rendered."""
+    from skyref.scenes.render import Rendered, write_rendered
+
+    def write(name: str, case, radiance: np.ndarray):
+        record = {"integrator": "volpathmis", "spp": 16, "passes": [4, 4, 4, 4], "seed": 0, "max_depth": -1,
+                  "seconds": 0.0, "versions": {}}
+        path = tmp_path_factory.mktemp(name) / f"{name}.exr"
+        write_rendered(path, case, Rendered(radiance, 0.02 * radiance, None, record))
+        return path
+    return write
+
+
+@pytest.fixture
+def one_line_error(capsys):
+    """``read()``: stderr so far, checked to be one line without a traceback."""
+    def read() -> str:
+        err = capsys.readouterr().err
+        assert len(err.strip().splitlines()) == 1 and "Traceback" not in err, err
+        return err
+    return read

@@ -15,7 +15,6 @@ import pytest
 import skyref.validate.cache as cache_module
 from skyref.cli import main
 from skyref.scenes.reference import read_reference
-from skyref.scenes.render import Rendered, write_rendered
 from skyref.scenes.suite import quick_suite, suite_case
 from skyref.validate.evaluate import scored_pixels
 
@@ -30,23 +29,12 @@ def strict_json(text: str):
 
 
 @pytest.fixture(scope="module")
-def reference(tmp_path_factory) -> Path:
+def reference(made_up_reference) -> Path:
     case = suite_case("earth-bruneton", None, 20.0, 2.0, "latlong", "rgb", 16, 16).case
     directions, _ = scored_pixels(case.camera)
     cosine = directions @ case.sun_direction
     sky = (0.05 * (1.0 + cosine ** 2) + 0.1 * np.exp(-(1.0 - cosine) * 10.0))[..., None] * np.array([0.3, 0.6, 1.0])
-    radiance = np.where(directions[..., 2:3] >= 0.0, sky, 0.01)
-    record = {"integrator": "volpathmis", "spp": 16, "passes": [4, 4, 4, 4], "seed": 0, "max_depth": -1,
-              "seconds": 0.0, "versions": {}}
-    path = tmp_path_factory.mktemp("score") / "sky.exr"
-    write_rendered(path, case, Rendered(radiance, 0.02 * radiance, None, record))
-    return path
-
-
-def one_line_error(capsys) -> str:
-    err = capsys.readouterr().err
-    assert len(err.strip().splitlines()) == 1 and "Traceback" not in err, err
-    return err
+    return made_up_reference("sky", case, np.where(directions[..., 2:3] >= 0.0, sky, 0.01))
 
 
 def test_score_writes_the_contract_json_and_the_report(reference, tmp_path, capsys):
@@ -80,31 +68,31 @@ def test_score_without_json_or_report_only_prints(reference, tmp_path, capsys, m
 
 
 @pytest.mark.parametrize("bad", ["missing.exr", "not-an-exr.exr"])
-def test_a_bad_reference_exits_2_with_one_line(tmp_path, capsys, bad):
+def test_a_bad_reference_exits_2_with_one_line(tmp_path, one_line_error, bad):
     path = tmp_path / bad
     if bad == "not-an-exr.exr":
         path.write_text("hello")
     assert main(["score", "--reference", str(path), "--model", "nishita-1993"]) == 2
-    assert bad in one_line_error(capsys)
+    assert bad in one_line_error()
 
 
 @pytest.mark.parametrize("model", ["no-such-model", "no_such_module:MODEL", "skyref.atmosphere.models.fog:NOPE"])
-def test_an_unknown_model_exits_2_with_one_line(reference, capsys, model):
+def test_an_unknown_model_exits_2_with_one_line(reference, one_line_error, model):
     assert main(["score", "--reference", str(reference), "--model", model]) == 2
-    assert model in one_line_error(capsys)
+    assert model in one_line_error()
 
 
-def test_a_json_path_in_a_missing_folder_exits_2(reference, tmp_path, capsys):
+def test_a_json_path_in_a_missing_folder_exits_2(reference, tmp_path, one_line_error):
     target = tmp_path / "no" / "such" / "OUT.json"
     assert main(["score", "--reference", str(reference), "--model", "fog-exp", "--json", str(target)]) == 2
-    assert "OUT.json" in one_line_error(capsys)
+    assert "OUT.json" in one_line_error()
 
 
-def test_score_requires_a_reference(capsys):
+def test_score_requires_a_reference(one_line_error):
     with pytest.raises(SystemExit) as exit_:
         main(["score", "--model", "fog-exp"])
     assert exit_.value.code == 2
-    assert "--reference" in one_line_error(capsys)
+    assert "--reference" in one_line_error()
 
 
 def test_suite_export_cases_works_without_out(tmp_path, capsys, monkeypatch):
@@ -121,8 +109,8 @@ def test_suite_export_cases_works_without_out(tmp_path, capsys, monkeypatch):
     assert not (tmp_path / "references").exists()
 
 
-def test_suite_without_out_or_export_cases_exits_2(tmp_path, capsys, monkeypatch):
+def test_suite_without_out_or_export_cases_exits_2(tmp_path, one_line_error, monkeypatch):
     monkeypatch.chdir(tmp_path)
     assert main(["suite", "--quick"]) == 2
-    assert "--out" in one_line_error(capsys)
+    assert "--out" in one_line_error()
     assert list(tmp_path.iterdir()) == []

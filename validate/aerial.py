@@ -46,8 +46,8 @@ from typing import Any
 
 import numpy as np
 
-from skyref.atmosphere.models.base import AERIAL, SKY, NotCovered
-from skyref.errors import InputError
+from skyref.atmosphere.models.base import AERIAL, SKY, NotCovered, checked_output, model_call
+from skyref.errors import InputError, ModelError
 from skyref.scenes.aerial import LADDER_ALBEDOS, LADDER_DISTANCES, ladder_panels, panel_index
 from skyref.scenes.projection import pixel_directions
 from skyref.validate.cache import channel_aovs
@@ -142,17 +142,28 @@ def fitted_model(model: Any, result: CaseResult) -> Any:
     if not getattr(model, "needs_reference", False):
         return model
     surfaces, buffers = surface_pixels(result), result.aerial
-    return model.fitted_to(result.reference.radiance[surfaces], result.case, result.directions[surfaces],
-                           distance=buffers.depth[surfaces], surface=buffers.surface[0][surfaces])
+    with model_call(model, result.case_id, "fitted_to"):
+        return model.fitted_to(result.reference.radiance[surfaces], result.case, result.directions[surfaces],
+                               distance=buffers.depth[surfaces], surface=buffers.surface[0][surfaces])
 
 
 def model_terms(model: Any, result: CaseResult) -> tuple[np.ndarray, np.ndarray]:
     """The model's (transmittance, in-scattered radiance), each (H, W, 3) in the Case's units, at the
-    reference's surface pixels and depths; NaN elsewhere."""
-    surfaces = surface_pixels(result)
+    reference's surface pixels and depths; NaN elsewhere. ModelError if the model raises or returns
+    bad values (``checked_output``: the transmittance finite, and ≥ 0 in rgb mode; the in-scattered
+    radiance as a sky's)."""
+    surfaces, case, case_id = surface_pixels(result), result.case, result.case_id
     transmittance, inscatter = np.full(result.directions.shape, np.nan), np.full(result.directions.shape, np.nan)
-    transmittance[surfaces], inscatter[surfaces] = model.aerial_perspective(
-        result.case, result.directions[surfaces], result.aerial.depth[surfaces])
+    with model_call(model, case_id, "aerial_perspective"):
+        terms = model.aerial_perspective(case, result.directions[surfaces], result.aerial.depth[surfaces])
+    if not isinstance(terms, (tuple, list)) or len(terms) != 2:
+        raise ModelError(model.name, case_id, f"aerial_perspective returned a {type(terms).__name__}, expected "
+                                              "a pair (transmittance, inscatter)")
+    shape = result.directions[surfaces].shape
+    transmittance[surfaces] = checked_output(model, case_id, "aerial_perspective's transmittance", terms[0], shape,
+                                             "rgb" if case.mode == "rgb" else None)
+    inscatter[surfaces] = checked_output(model, case_id, "aerial_perspective's inscatter", terms[1], shape,
+                                         case.mode)
     return transmittance, inscatter
 
 
@@ -167,9 +178,12 @@ def final_image(model: Any, result: CaseResult, transmittance: np.ndarray,
         return image, surfaces, "surfaces only: the model has no sky"
     sky = result.valid & ~surfaces
     try:
-        image[sky] = model.sky_radiance(result.case, result.directions[sky])
+        with model_call(model, result.case_id, "sky_radiance"):
+            values = model.sky_radiance(result.case, result.directions[sky])
     except NotCovered as reason:
         return image, surfaces, f"surfaces only: its sky does not cover the Case ({reason.reason})"
+    image[sky] = checked_output(model, result.case_id, "sky_radiance", values, result.directions[sky].shape,
+                                result.case.mode)
     return image, result.valid, "surfaces and sky"
 
 

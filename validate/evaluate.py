@@ -5,7 +5,9 @@ horizon): sky models define no ground. An aerial reference (``case.scene``) is s
 term by term on its G-buffer (``validate.aerial``). A model that does not cover the
 Case is recorded with its reason; one that fits itself to the reference
 (``needs_reference``, the best-fit fog) is fitted on the same pixels first and labelled
-a best case by its own description.
+a best case by its own description. A model that raises, or returns values that break its
+interface (shape, NaN, negative radiance: ``atmosphere.models.base.checked_output``), is a
+``ModelError`` naming the model and the Case as soon as it returns.
 """
 
 import time
@@ -13,7 +15,7 @@ from typing import Any
 
 import numpy as np
 
-from skyref.atmosphere.models.base import NotCovered
+from skyref.atmosphere.models.base import NotCovered, checked_output, model_call
 from skyref.scenes.projection import pixel_directions
 from skyref.validate.aerial import aerial_case, aerial_model_result
 from skyref.validate.metrics import check_model_image, score
@@ -26,12 +28,18 @@ def scored_pixels(camera: dict[str, Any]) -> tuple[np.ndarray, np.ndarray]:
     return directions, mask & (np.nan_to_num(directions[..., 2], nan=-1.0) >= 0.0)
 
 
-def model_image(model: Any, case: Any, reference: Any, directions: np.ndarray, valid: np.ndarray) -> np.ndarray:
-    """The model's (H, W, 3) image of the Case, NaN off ``valid``."""
+def model_image(model: Any, case: Any, reference: Any, directions: np.ndarray, valid: np.ndarray,
+                case_id: str = "(no id)") -> np.ndarray:
+    """The model's (H, W, 3) image of the Case, NaN off ``valid``; ModelError (naming ``case_id``) if
+    the model raises or returns bad values (module docstring)."""
+    fitted = model
     if getattr(model, "needs_reference", False):
-        model = model.fitted_to(reference.radiance[valid], case, directions[valid])
+        with model_call(model, case_id, "fitted_to"):
+            fitted = model.fitted_to(reference.radiance[valid], case, directions[valid])
     image = np.full(directions.shape, np.nan)
-    image[valid] = model.sky_radiance(case, directions[valid])
+    with model_call(model, case_id, "sky_radiance"):
+        values = fitted.sky_radiance(case, directions[valid])
+    image[valid] = checked_output(model, case_id, "sky_radiance", values, directions[valid].shape, case.mode)
     return image
 
 
@@ -44,7 +52,7 @@ def model_result(model: Any, result: CaseResult, image: np.ndarray | None = None
     start = time.perf_counter()
     try:
         if image is None:
-            image = model_image(model, case, reference, result.directions, result.valid)
+            image = model_image(model, case, reference, result.directions, result.valid, result.case_id)
     except NotCovered as reason:
         return ModelResult(model.name, None, not_covered=reason.reason)
     seconds = time.perf_counter() - start

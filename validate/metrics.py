@@ -76,12 +76,12 @@ reference is too noisy to tell models apart on that mask, and :func:`score` says
 
 import hashlib
 import math
-from functools import lru_cache
 from typing import Any
 
 import numpy as np
 from scipy import optimize, special, stats
 
+from skyref.atmosphere.models.base import negative_radiance, rec709_to_xyz_matrix
 from skyref.errors import InputError
 from skyref.scenes.case import MODES
 from skyref.validate import masks as masks_module
@@ -96,9 +96,6 @@ relative (luminance and chromaticity) errors."""
 
 EXPOSURE_PERCENTILE = 95.0
 """Percentile of the reference's Y (main mask) that maps to L* = 100 for CIEDE2000."""
-
-NEGATIVE_TOLERANCE = 1.0e-4
-"""Spectral mode: a model pixel is negative when its X, Y or Z < −this × (|R| + |G| + |B|)."""
 
 SIGNIFICANCE_ALPHA = 1.0e-3
 """Level of the tests behind ``significant_rrmse`` and ``significant_luminance_err``."""
@@ -126,9 +123,9 @@ def check_model_image(image: Any, reference_radiance: Any, mode: str, valid: Any
     ``rgb`` mode no channel of a valid pixel may be negative; in ``spectral`` mode no valid
     pixel may have a negative X, Y or Z (a non-negative spectrum never has: the colour
     matching functions are ≥ 0), beyond a round-off tolerance of
-    :data:`NEGATIVE_TOLERANCE` × (|R| + |G| + |B|). Negative Rec.709 components alone are
-    allowed (out-of-gamut colours). Pixels that are not valid are not checked (NaN is the
-    usual value there).
+    ``atmosphere.models.base.NEGATIVE_TOLERANCE`` × (|R| + |G| + |B|) (``negative_radiance``, the
+    rule a model's output is held to). Negative Rec.709 components alone are allowed (out-of-gamut
+    colours). Pixels that are not valid are not checked (NaN is the usual value there).
     """
     _check_mode(mode)
     reference = np.asarray(reference_radiance)
@@ -147,14 +144,8 @@ def check_model_image(image: Any, reference_radiance: Any, mode: str, valid: Any
         raise InputError("model image", model[row, col].tolist(),
                          f"NaN or inf on valid pixel (row {row}, column {col}); "
                          f"{int(not_finite.sum())} valid pixels are not finite")
-    if mode == "rgb":
-        negative = valid & np.any(model < 0.0, axis=-1)
-        what = "negative radiance"
-    else:
-        xyz = model @ _rec709_to_xyz_matrix().T
-        tolerance = NEGATIVE_TOLERANCE * np.abs(model).sum(axis=-1)
-        negative = valid & np.any(xyz < -tolerance[..., None], axis=-1)
-        what = "negative CIE X, Y or Z (no spectrum has them)"
+    negative = valid & negative_radiance(model, mode)
+    what = "negative radiance" if mode == "rgb" else "negative CIE X, Y or Z (no spectrum has them)"
     if negative.any():
         row, col = np.argwhere(negative)[0]
         raise InputError("model image", model[row, col].tolist(),
@@ -223,7 +214,7 @@ class _Images:
     def __init__(self, model, reference, stderr, noise, main_mask, flip):
         self.warnings: list[str] = []
         self.model, self.reference, self.stderr = model, reference, stderr
-        matrix = _rec709_to_xyz_matrix()
+        matrix = rec709_to_xyz_matrix()
         weights = matrix[1]
         xyz_m, xyz_r, xyz_n = model @ matrix.T, reference @ matrix.T, noise @ matrix.T
         self.y_m, self.y_r = xyz_m[..., 1], xyz_r[..., 1]
@@ -411,16 +402,6 @@ def _cached_noise_flip_map(reference: np.ndarray, noise: np.ndarray) -> np.ndarr
         _NOISE_FLIP_CACHE[key] = _flip_map(reference, noise)
         _NOISE_FLIP_CACHE[key].flags.writeable = False
     return _NOISE_FLIP_CACHE[key]
-
-
-@lru_cache(maxsize=1)
-def _rec709_to_xyz_matrix() -> np.ndarray:
-    """The 3×3 linear Rec.709 → CIE XYZ matrix (rows X, Y, Z), from ``atmosphere.spectrum``."""
-    from skyref.atmosphere.spectrum import rec709_to_xyz
-
-    matrix = np.asarray(rec709_to_xyz(np.eye(3)), dtype=float).T
-    matrix.flags.writeable = False
-    return matrix
 
 
 def _check_mode(mode: Any) -> None:

@@ -3,12 +3,18 @@
 Built-in models are listed by import path so that nothing heavy (Mitsuba, for the
 Hosek–Wilkie adapter in ``skyref.plugins``) is imported until a model is used. A
 user's model is any object with the interface of ``base.SkyModel``: register it
-with ``register(model)`` or name it as ``package.module:attribute``.
+with ``register(model)`` or name it as ``package.module:attribute``. Either way it is checked
+(``base.check_model``) before any work, and names are unique: ``register`` refuses a built-in's
+name or one already registered for another object, and ``unique_models`` refuses two models of
+one name scored together (one would silently replace the other's row). A model imported by its
+path may carry a built-in's name when scored without that built-in (a changed copy scored
+against a baseline of the original, the regression recipe).
 """
 
 import importlib
 from typing import Any
 
+from skyref.atmosphere.models.base import check_model, model_name
 from skyref.errors import InputError
 
 #: name → "module:attribute" of the built-in models.
@@ -34,10 +40,14 @@ _registered: dict[str, Any] = {}
 
 
 def register(model: Any) -> None:
-    """Add a model object (with ``name``, ``description``, ``capabilities`` and its methods)."""
-    for attribute in ("name", "description", "capabilities"):
-        if not hasattr(model, attribute):
-            raise InputError("model", repr(model), f"has no '{attribute}'")
+    """Add a model object (with ``name``, ``description``, ``capabilities`` and its methods:
+    ``base.check_model``); InputError if its name is a built-in's or another registered model's."""
+    check_model(model, model_name(model))
+    if model.name in BUILT_IN:
+        raise InputError("model name", model.name, "is a built-in model's: give yours another name")
+    if _registered.get(model.name, model) is not model:
+        raise InputError("model name", model.name, "is already registered for another model: give yours "
+                                                    "another name")
     _registered[model.name] = model
 
 
@@ -61,5 +71,20 @@ def get_model(name: str) -> Any:
     if name in BUILT_IN:
         return _imported(BUILT_IN[name])
     if ":" in name:  # not registered: it must not shadow a built-in model of the same name
-        return _imported(name)
+        return check_model(_imported(name), name)
     raise InputError("model", name, f"unknown (models: {', '.join(model_names())})")
+
+
+def unique_models(models: list[Any], source: str = "--model") -> list[Any]:
+    """``models`` if no two of them share a name, else InputError naming the name (a model given
+    twice, or two models of one name: one row would silently replace the other's)."""
+    seen: dict[str, Any] = {}
+    for model in models:
+        other = seen.setdefault(model.name, model)
+        if other is not model:
+            raise InputError(source, model.name, "names two different models (a built-in's name, or two of "
+                             "yours): every model scored together needs its own name")
+    given_twice = [name for name in seen if sum(m.name == name for m in models) > 1]
+    if given_twice:
+        raise InputError(source, given_twice[0], "is given twice")
+    return models

@@ -21,19 +21,39 @@ Methods (implement those in ``capabilities``; numpy, vectorised over pixels):
   of the atmosphere to the observer at ``case.wavelengths``.
 A model that cannot serve a Case raises ``NotCovered`` with the reason, instead of
 returning zeros.
+
+Checks (``check_model``, ``model_call``, ``checked_output``). An object is a model when it has a
+non-empty string ``name``, a string ``description``, ``capabilities`` a set of names from
+:data:`CAPABILITIES` (a misspelt one, e.g. ``"Sky"``, is an ``InputError`` naming it and the valid
+ones) and the method of each capability (:data:`METHODS`); that is checked before any work. Its
+outputs are checked as soon as it returns: one radiance (or transmittance) per direction, shape
+(N, 3); finite; radiance non-negative (rgb: every channel; spectral: its CIE X, Y and Z, beyond a
+round-off of :data:`NEGATIVE_TOLERANCE` × (|R| + |G| + |B|), since out-of-gamut colours have
+negative Rec.709 components); rgb transmittance non-negative; the sun's transmittance (nλ,),
+finite and ≥ 0. A model that raises (anything but ``NotCovered``) or breaks these rules is a
+``ModelError`` (exit code 3) naming the model, the Case and what was wrong.
 """
 
+from collections.abc import Iterator
+from contextlib import contextmanager
+from functools import lru_cache
 from typing import Any, Protocol
 
 import numpy as np
 
-from skyref.atmosphere.spectrum import cie_xyz, solar_irradiance, xyz_to_rec709
-from skyref.errors import InputError
+from skyref.atmosphere.spectrum import cie_xyz, rec709_to_xyz, solar_irradiance, xyz_to_rec709
+from skyref.errors import InputError, ModelError, interruption, nearest, one_line
 
 SKY = "sky"
 AERIAL = "aerial"
 SUN = "sun"
 CAPABILITIES = (SKY, AERIAL, SUN)
+
+#: The method a model with each capability must have.
+METHODS = {SKY: "sky_radiance", AERIAL: "aerial_perspective", SUN: "sun_transmittance"}
+
+NEGATIVE_TOLERANCE = 1.0e-4
+"""Spectral mode: a radiance is negative when its X, Y or Z < −this × (|R| + |G| + |B|)."""
 
 
 class NotCovered(Exception):
@@ -113,3 +133,115 @@ def require(model: str, condition: bool, reason: str) -> None:
     """Raise NotCovered(model, reason) unless ``condition``."""
     if not condition:
         raise NotCovered(model, reason)
+
+
+# --- checks of a model and of what it returns (module docstring) ------------------------------
+
+def check_model(model: Any, source: str) -> Any:
+    """``model`` if it is a model (module docstring), else InputError naming ``source`` (the name or
+    ``package.module:attribute`` it was given by) and what it lacks."""
+    if isinstance(model, type):
+        raise InputError("model", source, f"is the class {model.__name__}, not a model: name an instance of it")
+    missing = [a for a in ("name", "description", "capabilities") if not hasattr(model, a)]
+    if missing:
+        raise InputError("model", source, f"is a {type(model).__name__}, not a model (it has no "
+                         f"{', '.join(missing)})")
+    name, capabilities = model.name, model.capabilities
+    if not isinstance(name, str) or not name.strip():
+        raise InputError(f"{source}.name", name, "must be a non-empty string")
+    if not isinstance(model.description, str):
+        raise InputError(f"{source}.description", model.description, "must be a string")
+    if isinstance(capabilities, (str, bytes)) or not isinstance(capabilities, (set, frozenset, list, tuple)):
+        raise InputError(f"{source}.capabilities", capabilities,
+                         f"must be a set of capability names (valid: {', '.join(CAPABILITIES)})")
+    if not capabilities:
+        raise InputError(f"{source}.capabilities", capabilities, f"is empty (valid: {', '.join(CAPABILITIES)})")
+    for capability in sorted(capabilities, key=str):
+        if capability not in CAPABILITIES:
+            near = nearest(capability, CAPABILITIES) or \
+                (nearest(capability.lower(), CAPABILITIES) if isinstance(capability, str) else None)
+            hint = f"did you mean {near}? " if near else ""
+            raise InputError(f"{source}.capabilities", capability,
+                             f"not a capability ({hint}valid: {', '.join(CAPABILITIES)})")
+        if not callable(getattr(model, METHODS[capability], None)):
+            raise InputError("model", source, f"has the {capability} capability but no {METHODS[capability]} "
+                             f"method (add it, or take {capability!r} out of its capabilities)")
+    if getattr(model, "needs_reference", False) and not callable(getattr(model, "fitted_to", None)):
+        raise InputError("model", source, "needs_reference but has no fitted_to method")
+    return model
+
+
+def model_name(model: Any) -> str:
+    """The model's name for a message (its repr if it has none)."""
+    name = getattr(model, "name", None)
+    return name if isinstance(name, str) and name else repr(model)
+
+
+@contextmanager
+def model_call(model: Any, case_id: str, method: str) -> Iterator[None]:
+    """Run a call of ``model.method`` on Case ``case_id``: ``NotCovered``, ``ModelError`` and an
+    interruption (Ctrl-C) pass through; an ``InputError`` (a model refusing the Case's input, e.g.
+    a fit without pixels) stays one, with the model and Case named in front of its field; any other
+    exception becomes a ``ModelError`` ("sky_radiance raised ValueError: ...")."""
+    try:
+        yield
+    except (NotCovered, ModelError):
+        raise
+    except InputError as error:
+        raise InputError(f"model {model_name(model)} on Case {case_id}: {error.field}", error.value,
+                         error.reason) from None
+    except Exception as error:
+        if interruption(error):  # Ctrl-C inside a model that renders with Mitsuba (Hosek–Wilkie)
+            raise
+        raise ModelError(model_name(model), case_id,
+                         f"{method} raised {type(error).__name__}: {one_line(error) or '(no message)'}") from error
+
+
+def negative_radiance(values: np.ndarray, mode: str) -> np.ndarray:
+    """Mask (...) of the radiances (..., 3) that no spectrum gives in ``mode``: in rgb a negative
+    channel; in spectral a CIE X, Y or Z below −NEGATIVE_TOLERANCE × (|R| + |G| + |B|)."""
+    values = np.asarray(values, dtype=float)
+    if mode == "rgb":
+        return np.any(values < 0.0, axis=-1)
+    tolerance = NEGATIVE_TOLERANCE * np.abs(values).sum(axis=-1)
+    return np.any(values @ rec709_to_xyz_matrix().T < -tolerance[..., None], axis=-1)
+
+
+@lru_cache(maxsize=1)
+def rec709_to_xyz_matrix() -> np.ndarray:
+    """The 3×3 linear Rec.709 → CIE XYZ matrix (rows X, Y, Z), from ``atmosphere.spectrum`` (read-only)."""
+    matrix = np.asarray(rec709_to_xyz(np.eye(3)), dtype=float).T
+    matrix.flags.writeable = False
+    return matrix
+
+
+def checked_output(model: Any, case_id: str, method: str, values: Any, shape: tuple[int, ...],
+                   negative: str | None = "rgb") -> np.ndarray:
+    """``values`` that ``model.method`` returned on Case ``case_id``, as float64 of ``shape``, or
+    ModelError: not an array of numbers, another shape, not finite, or negative by the rule
+    ``negative`` (a radiance's is its Case's mode): "rgb" (any value < 0), "spectral"
+    (``negative_radiance`` in spectral mode, ``shape`` (N, 3)) or None (any sign, e.g. a
+    spectral-mode transmittance, whose Rec.709 may be negative)."""
+    try:
+        array = np.array(values, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise ModelError(model_name(model), case_id, f"{method} returned a {type(values).__name__}, "
+                         f"not an array of numbers of shape {shape}") from None
+    if array.shape != tuple(shape):
+        raise ModelError(model_name(model), case_id, f"{method} returned shape {array.shape}, expected {tuple(shape)}")
+    bad = ~np.isfinite(array)
+    if bad.any():
+        raise ModelError(model_name(model), case_id, f"{method} returned {int(bad.sum())} NaN or infinite "
+                         f"values of {array.size}")
+    if negative == "spectral":
+        below = negative_radiance(array, "spectral")
+        if below.any():
+            raise ModelError(model_name(model), case_id, f"{method} returned {int(below.sum())} of "
+                             f"{below.size} radiances with a negative CIE X, Y or Z (no spectrum has them), "
+                             f"e.g. {array[below][0].tolist()}")
+    elif negative is not None:
+        below = array < 0.0
+        if below.any():
+            raise ModelError(model_name(model), case_id, f"{method} returned {int(below.sum())} negative values "
+                             f"of {array.size}, e.g. {float(array[below][0])!r}")
+    return array

@@ -41,7 +41,7 @@ WORSE = textwrap.dedent('''
     class _Worse:
         name = _BASE.name
         description = "Nishita 1993 at half its radiance (a deliberate regression)"
-        capabilities = _BASE.capabilities
+        capabilities = frozenset({"sky"})  # it has only sky_radiance (a model is checked for its methods)
 
         def sky_radiance(self, case, directions):
             return 0.5 * _BASE.sky_radiance(case, directions)
