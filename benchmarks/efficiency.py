@@ -172,11 +172,12 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--memory-pass-spp", type=int, default=4)
     parser.add_argument("--memory-only", action="store_true", help="only the memory measurement")
     parser.add_argument("--memory-child", metavar="INTEGRATOR", help=argparse.SUPPRESS)
-    parser.add_argument("--hard", action="store_true", help="also the hard skies (HARD); implies --density")
+    parser.add_argument("--hard", nargs="*", metavar="LABEL",
+                        help="also the hard skies (HARD; all, or those labelled, e.g. mars); implies --density")
     parser.add_argument("--density", action="store_true", help="also time fast-density (the earlier estimator)")
     parser.add_argument("--strict", action="store_true", help="exit status 1 if a goal or the memory budget is missed")
     args = parser.parse_args(argv)
-    args.density |= args.hard
+    args.density |= args.hard is not None
 
     if args.memory_child:
         memory_child(args.memory_child, args.memory_spp, args.memory_pass_spp)
@@ -199,7 +200,8 @@ def main(argv: list[str] | None = None) -> int:
                   f"{'ratio':>7} {'goal':>5}  verdict" + ("   over fast-density" if args.density else ""))
         print(header)
         print("-" * len(header))
-        skies = [("clear", None, None, sun) for sun in args.suns] + (HARD if args.hard else [])
+        hard = [sky for sky in HARD if args.hard is not None and (not args.hard or sky[0] in args.hard)]
+        skies = [("clear", None, None, sun) for sun in args.suns] + hard
         for mode in args.modes:
             for label, preset, turbidity, sun in skies:
                 r = configuration(mode, sun, args, preset, turbidity)
