@@ -17,6 +17,7 @@ import numpy as np
 from skyref.atmosphere.atmosphere import Atmosphere
 from skyref.atmosphere.spectrum import RGB_WAVELENGTHS, SPECTRAL_WAVELENGTHS
 from skyref.errors import InputError, finite, in_range, non_negative
+from skyref.scenes.projection import check_camera
 
 MODES = ("rgb", "spectral")
 #: The aerial scenes of ``skyref.scenes.aerial`` (kept here so that a Case needs no Mitsuba).
@@ -53,6 +54,7 @@ class Case:
         in_range("sun_elevation", math.degrees(finite("sun_elevation", self.sun_elevation)), -90.0, 90.0)
         finite("sun_azimuth", self.sun_azimuth)
         non_negative("altitude", self.observer_altitude)
+        check_camera(self.camera)  # kept as given: a directions camera's width and height stay optional
         if self.mode not in MODES:
             raise InputError("mode", self.mode, f"must be one of {', '.join(MODES)}")
         if self.scene is not None and self.scene not in AERIAL_SCENES:

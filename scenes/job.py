@@ -48,11 +48,11 @@ from typing import Any
 
 import numpy as np
 
-from skyref.errors import InputError
+from skyref.errors import InputError, one_line
 from skyref.scenes.case import Case
 from skyref.files import atomic_output, locked
-from skyref.scenes.render import (DEFAULT_INTEGRATOR, DEFAULT_PASS_SPP, MIN_PASSES, Rendered, _pass_image, merge_aovs, merge_passes, pass_plan, pass_size,
-                                  pass_seed, single_thread)
+from skyref.scenes.render import (DEFAULT_INTEGRATOR, DEFAULT_PASS_SPP, MIN_PASSES, Rendered, _pass_image, check_pass_size,
+                                  merge_aovs, merge_passes, pass_plan, pass_size, pass_seed, single_thread)
 
 #: Pixel channels with radiance at most this fraction of the median positive radiance are
 #: left out of the error estimate (their relative error is meaningless, e.g. a black ground).
@@ -322,6 +322,7 @@ def render_job(case: Case, job_dir: str | Path, integrator: str = DEFAULT_INTEGR
     check_integrator(case, integrator)
     planned = _Plan(spp, target_error, pass_spp, {}).plan
     pass_seed(seed, len(planned) - 1 if planned else 0)  # the seed (and a fixed plan's passes) checked
+    check_pass_size(case.camera, max(planned) if planned else pass_size(pass_spp))
     use_mode(case.mode, device)  # a device that is missing here fails before the folder is made
     job_dir = Path(job_dir)
     description = _description(case, integrator, max_depth, seed, aovs)
@@ -354,16 +355,27 @@ def render_job(case: Case, job_dir: str | Path, integrator: str = DEFAULT_INTEGR
                                                time.perf_counter() - start), merge_aovs(spp, [p.aovs for p in prefix]))
 
 
+#: Seconds to wait for a ``dask.distributed`` scheduler to answer before giving up (dask's own
+#: default is 30 s); a scheduler on a reachable machine answers in well under a second.
+SCHEDULER_TIMEOUT = 5.0
+
+
 @contextmanager
-def cluster_client(scheduler: Any) -> Iterator[Any]:
+def cluster_client(scheduler: Any, field: str = "scheduler") -> Iterator[Any]:
     """A ``dask.distributed`` Client for ``scheduler`` (an address, or a Client used as it is);
-    a Client made here is closed on leaving."""
+    a Client made here is closed on leaving. InputError naming ``field`` when no scheduler answers
+    at the address within ``SCHEDULER_TIMEOUT`` seconds."""
     from dask.distributed import Client
 
     if isinstance(scheduler, Client):
         yield scheduler
         return
-    client = Client(scheduler)
+    try:
+        client = Client(scheduler, timeout=SCHEDULER_TIMEOUT)
+    except (OSError, TimeoutError, ValueError, TypeError) as error:
+        detail = "" if "timed out" in str(error).lower() else f" ({one_line(error, 120)})"
+        raise InputError(field, scheduler, f"no dask scheduler answered within {SCHEDULER_TIMEOUT:g} s{detail}: "
+                                           "start one there, or check the address (tcp://HOST:PORT)") from None
     try:
         yield client
     finally:

@@ -354,6 +354,53 @@ def projection(camera: dict) -> Projection:
     raise InputError("projection", kind, "must be one of latlong, fisheye, perspective, directions")
 
 
+#: The projections a camera may name (``projection``'s docstring).
+PROJECTIONS = ("latlong", "fisheye", "perspective", "directions")
+
+
+def check_camera(camera: Any, names: dict[str, str] | None = None) -> dict[str, Any]:
+    """The camera metadata ``camera`` checked, as a new dict with ``width`` and ``height`` filled in
+    for a ``directions`` camera (N and 1); InputError naming the first bad value otherwise, before
+    any scene is built: the projection kind, a width and height that are integers >= 1 (a missing
+    one is an error, never a default), a perspective ``fov_deg`` in (0, 180) and ``elevation_deg``
+    in [-90, 90] (degrees, as given: ``Perspective``), finite angles, valid directions. ``names``
+    maps a camera key to the name the message gives it (the command line's ``--fov``, ...).
+
+    The one check of a camera: ``Case`` runs it on construction and the command line before it
+    builds its Case, so a bad camera never reaches Mitsuba's plugin loader."""
+    names = names or {}
+
+    def named(key: str) -> str:
+        return names.get(key, key)
+
+    if not isinstance(camera, dict):
+        raise InputError(named("camera"), camera, "must be a table of projection, width, height, ...")
+    kind = camera.get("projection")
+    if kind not in PROJECTIONS:
+        raise InputError(named("projection"), kind, f"must be one of {', '.join(PROJECTIONS)}")
+    checked = dict(camera)
+    if kind == "directions":
+        count = len(unit_directions(camera.get("directions")))
+        checked.setdefault("width", count)
+        checked.setdefault("height", 1)
+    for key in ("width", "height"):
+        if key not in checked:
+            raise InputError(named(key), None, f"missing: a {kind} camera needs a width and a height in pixels")
+        pixel_count(named(key), checked[key])
+    if kind == "perspective":
+        for key in PERSPECTIVE_DEFAULTS:
+            finite(named(key), checked.get(key, PERSPECTIVE_DEFAULTS[key]))
+        in_range(named("fov_deg"), checked.get("fov_deg", PERSPECTIVE_DEFAULTS["fov_deg"]), 0.0, 180.0,
+                 open_ends=True)
+        in_range(named("elevation_deg"), checked.get("elevation_deg", PERSPECTIVE_DEFAULTS["elevation_deg"]),
+                 -90.0, 90.0)
+    try:
+        projection(checked)
+    except InputError as error:
+        raise InputError(named(error.field), error.value, error.reason) from None
+    return checked
+
+
 def pixel_directions(camera: dict) -> tuple[np.ndarray, np.ndarray]:
     """Unit view directions (H, W, 3) at the pixel centres and the sky mask (H, W).
 

@@ -20,9 +20,13 @@ are written as the tokens ``NaN``/``Infinity``/``-Infinity``, which Python's
 reject.
 """
 
+import io
 import json
 import os
-from collections.abc import Mapping
+import sys
+import tempfile
+from collections.abc import Iterator, Mapping
+from contextlib import contextmanager, redirect_stderr, redirect_stdout
 from dataclasses import dataclass
 from pathlib import Path
 from types import MappingProxyType
@@ -31,7 +35,7 @@ from typing import Any
 import numpy as np
 import OpenEXR
 
-from skyref.errors import InputError
+from skyref.errors import InputError, one_line
 from skyref.files import atomic_output
 
 RADIANCE_CHANNELS = ("R", "G", "B")
@@ -90,20 +94,62 @@ def write_reference(path: str | os.PathLike, radiance: np.ndarray, stderr: np.nd
         exr.write(str(temporary))
 
 
+@contextmanager
+def _native_output_kept(kept: list[str]) -> Iterator[None]:
+    """Inside the block, what OpenEXR writes on a damaged file (its warnings: native code on file
+    descriptor 2, its Python binding on ``sys.stdout``) goes to ``kept`` (the text appended on
+    leaving, native first) instead of the terminal, so that the error about the file stays one line."""
+    for stream in (sys.stdout, sys.stderr):
+        stream.flush()
+    saved = [os.dup(1), os.dup(2)]
+    python = io.StringIO()
+    with tempfile.TemporaryFile() as sink:
+        try:
+            os.dup2(sink.fileno(), 1)
+            os.dup2(sink.fileno(), 2)
+            with redirect_stdout(python), redirect_stderr(python):
+                yield
+        finally:
+            os.dup2(saved[0], 1)
+            os.dup2(saved[1], 2)
+            for fd in saved:
+                os.close(fd)
+            sink.seek(0)
+            kept.append(sink.read().decode(errors="replace") + python.getvalue())
+
+
+def read_exr(path: str | os.PathLike, field: str) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
+    """(channel name → (H, W) pixels, header) of a one-part OpenEXR file, or InputError naming
+    ``field`` and the file when it is missing, not an OpenEXR file, truncated or otherwise
+    unreadable: the one reader of every EXR skyref is given (references, engine images)."""
+    path = Path(path)
+    if not path.is_file():
+        raise InputError(field, str(path), "no such file")
+    if not OpenEXR.isOpenExrFile(str(path)):
+        raise InputError(field, str(path), "not an OpenEXR file")
+    native: list[str] = []
+    try:
+        with _native_output_kept(native):
+            exr = OpenEXR.File(str(path), separate_channels=True)
+            parts = len(exr.parts)
+            pixels = exr.channels() if parts == 1 else {}
+            header = exr.header() if parts == 1 else {}
+    except (RuntimeError, ValueError) as error:
+        raise InputError(field, str(path), f"unreadable OpenEXR file ({one_line(error, 150)})") from None
+    if parts == 0:
+        detail = one_line(native[0].replace(f"{path}: ", ""), 150) if native and native[0].strip() else \
+            "no readable part"
+        raise InputError(field, str(path), f"truncated or damaged OpenEXR file ({detail})")
+    if parts != 1:
+        raise InputError(field, str(path), f"has {parts} parts, must have one")
+    return {name: channel.pixels for name, channel in pixels.items()}, header
+
+
 def read_reference(path: str | os.PathLike) -> Reference:
     """Read a reference EXR written by :func:`write_reference`."""
     path = Path(path)
-    if not path.is_file():
-        raise InputError("reference", str(path), "no such file")
-    if not OpenEXR.isOpenExrFile(str(path)):
-        raise InputError("reference", str(path), "not an OpenEXR file")
-    try:
-        exr = OpenEXR.File(str(path), separate_channels=True)
-    except RuntimeError as error:
-        raise InputError("reference", str(path), f"unreadable OpenEXR file ({error})") from None
-    if len(exr.parts) != 1:
-        raise InputError("reference", str(path), f"has {len(exr.parts)} parts, must have one")
-    pixels = {name: _read_only(channel.pixels) for name, channel in exr.channels().items()}
+    channels, header = read_exr(path, "reference")
+    pixels = {name: _read_only(values) for name, values in channels.items()}
     missing = [name for name in RADIANCE_CHANNELS + STDERR_CHANNELS if name not in pixels]
     if missing:
         raise InputError("reference", str(path), f"lacks the channels {', '.join(missing)}")
@@ -112,7 +158,7 @@ def read_reference(path: str | os.PathLike) -> Reference:
         radiance=_read_only(np.stack([pixels.pop(name) for name in RADIANCE_CHANNELS], axis=2)),
         stderr=_read_only(np.stack([pixels.pop(name) for name in STDERR_CHANNELS], axis=2)),
         channels=MappingProxyType(pixels),
-        metadata=_metadata_from_header(exr.header(), path),
+        metadata=_metadata_from_header(header, path),
     )
 
 

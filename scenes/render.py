@@ -13,6 +13,7 @@ Rec.709 by ``skyref.atmosphere.spectrum`` (DESIGN.md, "Radiometry and units").
 
 import math
 import numbers
+import os
 import time
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
@@ -24,8 +25,9 @@ import numpy as np
 
 from skyref.atmosphere.spectrum import (SPECTRAL_WAVELENGTHS, cie_xyz, cie_y_normalisation, solar_irradiance,
                                         xyz_to_rec709)
-from skyref.errors import InputError
+from skyref.errors import InputError, positive
 from skyref.scenes.case import Case
+from skyref.scenes.projection import check_camera
 
 DEFAULT_PASS_SPP = 64
 #: The integrator references are rendered with unless another is asked for (``scenes.sky.INTEGRATORS``).
@@ -57,6 +59,47 @@ class Rendered:
     xyz: np.ndarray | None
     record: dict[str, Any]
     aovs: dict[str, tuple[np.ndarray, np.ndarray]] = field(default_factory=dict)
+
+
+#: A pass traces width × height × pass spp paths at once (one Dr.Jit wavefront of "lanes"), so what
+#: it holds grows with that product. Measured on the llvm variant (one thread): the README's
+#: 1024×512 spectral render in passes of 64 spp (33.5 M lanes) peaks at 0.62 GiB for the whole
+#: process, at most 20 bytes a lane; a 512×256×64 rgb pass of the fast integrator (8.4 M lanes)
+#: raised the peak by 11 MiB over that of its kernels' compilation (the loops are symbolic: a lane
+#: keeps only its sampler state and film sample). ``BYTES_PER_LANE`` allows 32, 1.6 times that upper
+#: bound, and ``PASS_MEMORY`` is 16 GiB, two thirds of the 24 GiB of the 2-core machine the suite is
+#: timed on: 2²⁹ lanes, e.g. 4096×2048 at 64 spp. The environment variable
+#: ``SKYREF_PASS_MEMORY_GIB`` sets another limit (a larger machine, or a GPU's memory).
+BYTES_PER_LANE = 32
+PASS_MEMORY = 16 * 2 ** 30
+#: Dr.Jit indexes a wavefront with 32-bit integers: a larger one fails inside it ("invalid size").
+MAX_LANES = 2 ** 32 - 1
+
+
+def pass_memory_limit() -> int:
+    """The bytes a pass may take: ``SKYREF_PASS_MEMORY_GIB`` GiB if set, else ``PASS_MEMORY``."""
+    text = os.environ.get("SKYREF_PASS_MEMORY_GIB")
+    return PASS_MEMORY if text is None else int(positive("SKYREF_PASS_MEMORY_GIB", text) * 2 ** 30)
+
+
+def check_pass_size(camera: dict[str, Any], pass_spp: int) -> int:
+    """The lanes (pixels × ``pass_spp``) of one pass of ``camera``, or InputError, before any work,
+    when that wavefront is more than Dr.Jit can index (``MAX_LANES``) or its estimated memory
+    (``BYTES_PER_LANE`` a lane) is more than ``pass_memory_limit()``."""
+    checked = check_camera(camera)
+    width, height = checked["width"], checked["height"]
+    lanes = width * height * pass_spp
+    memory, limit = lanes * BYTES_PER_LANE, pass_memory_limit()
+    size = f"{width}x{height}"
+    remedy = "lower the width and height (--width/--height) or the samples per pass (--pass-spp)"
+    if lanes > MAX_LANES:
+        raise InputError("image size", size, f"a pass of {pass_spp} spp is {lanes:.3g} paths at once, more than "
+                                             f"the {MAX_LANES + 1:.3g} Dr.Jit can index: {remedy}")
+    if memory > limit:
+        raise InputError("image size", size, f"a pass of {pass_spp} spp is {lanes:.3g} paths at once, about "
+                                             f"{memory / 2 ** 30:.3g} GiB at {BYTES_PER_LANE} bytes each, over "
+                                             f"the {limit / 2 ** 30:.3g} GiB limit (SKYREF_PASS_MEMORY_GIB): {remedy}")
+    return lanes
 
 
 def sampler_count(n: int) -> int:
@@ -206,6 +249,7 @@ def render_case(case: Case, spp: int, integrator: str = DEFAULT_INTEGRATOR, max_
 
     plan = pass_plan(spp, pass_spp)
     pass_seed(seed, first_pass + len(plan) - 1)  # the seed and the last pass checked before any work
+    check_pass_size(case.camera, max(plan))
     use_mode(case.mode, device)
     start = time.perf_counter()
     scene = sky_scene(case, integrator_dict(integrator, max_depth, aovs))

@@ -25,6 +25,7 @@ from skyref.plugins.jit_atmosphere import TABLE_WAVELENGTHS, atmosphere_property
 from skyref.plugins.sensors import sensor_properties
 from skyref.scenes.case import Case
 from skyref.scenes.ground import ground_mesh
+from skyref.scenes.projection import check_camera
 from skyref.scenes.render import SAMPLER
 
 #: Mitsuba's stock volumetric path tracers, and ours (``plugins.fast``, Lambertian ground):
@@ -45,7 +46,8 @@ def sun_irradiance(case: Case) -> dict[str, Any]:
 
 def film(case: Case) -> dict[str, Any]:
     """An hdrfilm of the camera's size; XYZ in spectral mode (converted to Rec.709 by us)."""
-    width, height = case.camera["width"], case.camera["height"]
+    camera = check_camera(case.camera)  # width and height filled in for a directions camera
+    width, height = camera["width"], camera["height"]
     return {"type": "hdrfilm", "width": width, "height": height, "rfilter": {"type": "box"},
             "pixel_format": "rgb" if case.mode == "rgb" else "xyz", "component_format": "float32"}
 

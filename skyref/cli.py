@@ -75,17 +75,41 @@ def _sun_models(names: list[str] | None) -> list:
     return _models_with(SUN, names)
 
 
-def _verdict(scores: dict, baseline: str | None) -> int:
-    """Exit code of a regression check against ``baseline`` (0 when none is given)."""
+def _baseline(path: str | None) -> dict | None:
+    """The ``--baseline`` scores JSON, read and checked before any work (InputError if it is
+    missing or not a scores JSON), or None when none is given."""
+    if path is None:
+        return None
+    from skyref.validate.regression import load_scores
+
+    return load_scores(path, "--baseline")
+
+
+def _verdict(scores: dict, baseline: dict | None, path: str | None) -> int:
+    """Exit code of a regression check against the ``baseline`` scores read from ``path`` (0 when
+    none is given)."""
     if baseline is None:
         return 0
-    from skyref.validate.regression import load_scores, regressions
+    from skyref.validate.regression import regressions
 
-    found = regressions(scores, load_scores(baseline))
+    found = regressions(scores, baseline)
     for regression in found:
         print(f"REGRESSION {regression}")
-    print(f"{len(found)} regression(s) against {baseline}")
+    print(f"{len(found)} regression(s) against {path}")
     return 1 if found else 0
+
+
+@contextmanager
+def _cluster(address: str | None) -> Iterator:
+    """A ``dask.distributed`` Client of the ``--scheduler`` at ``address``, connected before any work
+    (InputError within ``scenes.job.SCHEDULER_TIMEOUT`` seconds when none answers), or None."""
+    if address is None:
+        yield None
+        return
+    from skyref.scenes.job import cluster_client
+
+    with cluster_client(address, "--scheduler") as client:
+        yield client
 
 
 def _score(args: argparse.Namespace) -> int:
@@ -96,9 +120,12 @@ def _score(args: argparse.Namespace) -> int:
     from skyref.validate.evaluate import case_result
     from skyref.validate.leaderboard import format_leaderboards
     from skyref.validate.report import write_report
-    from skyref.files import write_json
+    from skyref.files import output_file, write_json
 
     models = _sky_models(args.model)
+    baseline = _baseline(args.baseline)
+    if args.json:
+        output_file("--json", args.json)
     reference = read_reference(args.reference)
     case = Case.from_dict(reference.case)
     result = case_result(Path(args.reference).stem, case, reference, models)
@@ -109,7 +136,7 @@ def _score(args: argparse.Namespace) -> int:
     if args.report:
         Path(args.report).mkdir(parents=True, exist_ok=True)
         print(f"report: {write_report(Path(args.report) / 'report.html', [result])}")
-    return _verdict(scores, args.baseline)
+    return _verdict(scores, baseline, args.baseline)
 
 
 def _validation_document(path: str | None, out: str) -> dict | None:
@@ -138,10 +165,13 @@ def _run_suite(cases: list, out: str, models: list, images: str | None, quiet: b
             print(f"  {case_id}: reference {what}, scored", flush=True)
 
     if images:
+        from skyref.validate.suite import check_engine_folder
+
         _check_engine_name(Path(images), models + (sun_models or []))
-    with _resumable(lambda: _kept_references(Path(out) / "references"),
-                    "rerun the same command to resume: the kept references are reused"):
-        results = run_suite(cases, out, models, Path(images) if images else None, progress, scheduler, sun_models,
+        check_engine_folder(images, [c.case_id for c in cases])
+    with _cluster(scheduler) as client, _resumable(lambda: _kept_references(Path(out) / "references"),
+                                                   "rerun the same command to resume: the kept references are reused"):
+        results = run_suite(cases, out, models, Path(images) if images else None, progress, client, sun_models,
                             document, deterministic=not all_threads)
     print(format_leaderboards(results))
     print(f"report: {Path(out) / 'report.html'}")
@@ -196,9 +226,10 @@ def _suite(args: argparse.Namespace) -> int:
         return 0
     if not args.out:
         raise InputError("--out", None, "needed to run the suite (or use --export-cases DIR)")
+    baseline = _baseline(args.baseline)
     scores = _run_suite(cases, args.out, _sky_models(args.model), args.model_images, args.quiet, args.scheduler,
                         _sun_models(args.model), args.validation, args.all_threads)
-    return _verdict(scores, args.baseline)
+    return _verdict(scores, baseline, args.baseline)
 
 
 def _demo(args: argparse.Namespace) -> int:
@@ -226,12 +257,11 @@ def _validate(args: argparse.Namespace) -> int:
     """Run the self-validation checks: one line each, ``validation.json``, exit 1 if any fails."""
     from pathlib import Path
 
+    from skyref.files import output_file
     from skyref.validate.checks import run_checks, write_validation
 
     if args.json:
-        path = Path(args.json)
-        if not path.parent.is_dir():
-            raise InputError("--json", args.json, "its folder does not exist")
+        path = output_file("--json", args.json)
     else:
         path = _output_folder(args.output) / "validation.json"
     variant = "quick" if args.quick else "full"
@@ -267,18 +297,20 @@ def _render(args: argparse.Namespace) -> int:
     from pathlib import Path
 
     from skyref.atmosphere.presets import load_atmosphere
-    from skyref.errors import in_range, non_negative, positive
+    from skyref.errors import in_range, non_negative
+    from skyref.files import output_file
     from skyref.scenes.case import Case
     from skyref.scenes.preview import preview_path, write_preview
     from skyref.scenes.job import render_job
-    from skyref.scenes.render import check_seed, write_rendered
+    from skyref.scenes.projection import check_camera
+    from skyref.scenes.render import check_pass_size, check_seed, pass_plan, pass_size, write_rendered
 
     check_seed(args.seed, "--seed")
-    output = Path(args.output)
-    if output.suffix.lower() != ".exr":
-        raise InputError("--output", args.output, "must end in .exr")
-    if not output.parent.is_dir():
-        raise InputError("--output", args.output, "its folder does not exist")
+    output = output_file("--output", args.output, ".exr")
+    output_file("--output", preview_path(output))  # the PNG preview beside it
+    job_dir = Path(args.job) if args.job else output.with_name(output.name + ".job")
+    if job_dir.exists() and not job_dir.is_dir():
+        raise InputError("--job", str(job_dir), "is a file, not a job folder")
     atmosphere = load_atmosphere(args.atmosphere, args.turbidity)
     if args.albedo is not None:
         atmosphere = atmosphere.with_albedo(in_range("--albedo", args.albedo, 0.0, 1.0))
@@ -286,26 +318,28 @@ def _render(args: argparse.Namespace) -> int:
     from skyref.scenes.projection import PERSPECTIVE_DEFAULTS
 
     scene = DEFAULT_VIEWS.get(args.scene)
-    width = int(positive("--width", scene.width if args.width is None else args.width))
+    width = scene.width if args.width is None else args.width
     altitude = non_negative("--altitude", scene.altitude if args.altitude is None else args.altitude)
     projection = args.projection or ("perspective" if args.scene else "latlong")
-    camera = {"projection": projection, "width": width,
-              "height": int(positive("--height", args.height if args.height else
-                                     (width // 2 if projection in ("latlong", "perspective") else width)))}
+    height = args.height if args.height is not None else \
+        (max(width // 2, 1) if projection in ("latlong", "perspective") else width)
+    camera = check_camera({"projection": projection, "width": width, "height": height}, CAMERA_OPTIONS)
     if projection == "perspective":
+        given = {"fov_deg": args.fov, "azimuth_deg": args.view_azimuth, "elevation_deg": args.view_elevation}
         angles = scene.camera(atmosphere.ground_radius, altitude, camera["height"] / width) if scene else \
             PERSPECTIVE_DEFAULTS
-        given = {"fov_deg": args.fov, "azimuth_deg": args.view_azimuth, "elevation_deg": args.view_elevation}
-        camera.update({key: angles[key] if value is None else value for key, value in given.items()})
+        camera = check_camera({**camera, **{key: angles[key] if value is None else value
+                                            for key, value in given.items()}}, CAMERA_OPTIONS)
     case = Case(atmosphere, math.radians(in_range("--sun-elevation", args.sun_elevation, -90.0, 90.0)),
                 math.radians(args.sun_azimuth), altitude, camera, args.mode, args.scene)
     if args.spp is not None and args.target_error is not None:
         raise InputError("--target-error", args.target_error, "give --spp or --target-error, not both")
     spp = (scene.spp if scene else 256) if args.spp is None and args.target_error is None else args.spp
-    job_dir = Path(args.job) if args.job else output.with_name(output.name + ".job")
-    with _resumable(lambda: _kept_passes(job_dir), "rerun the same command to resume from them"):
+    check_pass_size(case.camera, pass_size(args.pass_spp) if spp is None else max(pass_plan(spp, args.pass_spp)))
+    with _cluster(args.scheduler) as client, \
+            _resumable(lambda: _kept_passes(job_dir), "rerun the same command to resume from them"):
         rendered = render_job(case, job_dir, args.integrator, args.max_depth, args.seed, spp=spp,
-                              target_error=args.target_error, pass_spp=args.pass_spp, scheduler=args.scheduler,
+                              target_error=args.target_error, pass_spp=args.pass_spp, scheduler=client,
                               device=args.device, aovs=args.aovs or args.scene is not None,
                               deterministic=not args.all_threads, progress=_job_progress(args.quiet))
     write_rendered(output, case, rendered)
@@ -317,6 +351,11 @@ def _render(args: argparse.Namespace) -> int:
         if scene:
             _print_convergence(rendered)
     return 0
+
+
+#: The command-line option of each camera key, for the messages of ``check_camera``.
+CAMERA_OPTIONS = {"width": "--width", "height": "--height", "projection": "--projection", "fov_deg": "--fov",
+                  "azimuth_deg": "--view-azimuth", "elevation_deg": "--view-elevation"}
 
 
 def _print_convergence(rendered) -> None:

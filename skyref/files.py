@@ -39,6 +39,19 @@ def atomic_output(path: str | os.PathLike, suffix: str) -> Iterator[Path]:
         raise
 
 
+def output_file(field: str, value: str | os.PathLike, suffix: str | None = None) -> Path:
+    """The output file ``value`` as a Path, checked before any work: InputError naming ``field``
+    unless it ends in ``suffix`` (when given), is not an existing folder and its folder exists."""
+    path = Path(value)
+    if suffix is not None and path.suffix.lower() != suffix:
+        raise InputError(field, str(value), f"must end in {suffix}")
+    if path.is_dir():
+        raise InputError(field, str(value), "is a folder: name a file to write")
+    if not path.parent.is_dir():
+        raise InputError(field, str(value), f"its folder {path.parent} does not exist")
+    return path
+
+
 def write_json(path: str | os.PathLike, data: dict[str, Any]) -> None:
     """Write ``data`` as JSON (indent 1, ending in a newline) to ``path`` atomically."""
     with atomic_output(path, ".json") as temporary:

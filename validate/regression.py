@@ -34,11 +34,19 @@ class Regression:
                 f"(tolerance {self.tolerance:.2g})")
 
 
-def load_scores(path: str | Path) -> dict[str, Any]:
+def load_scores(path: str | Path, field: str = "scores") -> dict[str, Any]:
+    """The scores JSON at ``path`` (of ``skyref score`` or ``skyref suite``), checked to be one:
+    InputError naming ``field`` and the file otherwise (missing, unreadable, not such a JSON).
+    The command line loads a ``--baseline`` with it before any work, so a bad one fails at once."""
+    if not Path(path).is_file():
+        raise InputError(field, str(path), "no such file" if not Path(path).exists() else "is not a file")
     try:
-        return json.loads(Path(path).read_text())
-    except (OSError, json.JSONDecodeError) as error:
-        raise InputError("scores", str(path), f"cannot be read as scores JSON ({error})") from None
+        scores = json.loads(Path(path).read_text())
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as error:
+        raise InputError(field, str(path), f"cannot be read as scores JSON ({error})") from None
+    if not isinstance(scores, dict) or not ("cases" in scores or "models" in scores):
+        raise InputError(field, str(path), "is not the scores JSON of skyref score or skyref suite")
+    return scores
 
 
 def _by_case(scores: dict[str, Any]) -> dict[str, dict[str, Any]]:

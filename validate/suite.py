@@ -24,33 +24,43 @@ from skyref.atmosphere.models.base import SUN
 from skyref.errors import InputError
 from skyref.files import write_json
 from skyref.scenes.job import cluster_client
+from skyref.scenes.reference import read_exr
 from skyref.scenes.render import DEFAULT_INTEGRATOR
 from skyref.scenes.suite import SuiteCase
 from skyref.validate.cache import ReferenceCache, render_missing
 from skyref.validate.evaluate import case_result, model_result
 from skyref.validate.leaderboard import aerial_leaderboard, leaderboard
+from skyref.validate.metrics import check_model_image
 from skyref.validate.report import write_report
 from skyref.validate.results import CaseResult, ModelResult
 from skyref.validate.sunlight import sunlight_scores
 
 
 def engine_image(folder: Path, case_id: str) -> np.ndarray | None:
-    """The R, G, B image ``<folder>/<case_id>.exr`` from an engine, or None if it is missing."""
-    import OpenEXR
-
+    """The R, G, B image ``<folder>/<case_id>.exr`` from an engine, or None if it is missing;
+    InputError naming the file if it is unreadable, truncated or lacks R, G or B
+    (``scenes.reference.read_exr``)."""
     path = folder / f"{case_id}.exr"
     if not path.is_file():
         return None
-    try:
-        with OpenEXR.File(str(path)) as exr:
-            channels = exr.channels()
-            if "RGB" in channels:
-                return np.asarray(channels["RGB"].pixels, dtype=np.float64)
-            if not set("RGB") <= set(channels):
-                raise InputError("model image", str(path), f"lacks R, G, B channels (has {', '.join(channels)})")
-            return np.stack([np.asarray(channels[c].pixels, dtype=np.float64) for c in "RGB"], axis=-1)
-    except RuntimeError as error:
-        raise InputError("model image", str(path), f"unreadable OpenEXR file ({error})") from None
+    channels, _ = read_exr(path, "model image")
+    if not set("RGB") <= set(channels):
+        raise InputError("model image", str(path), f"lacks R, G, B channels (has {', '.join(channels)})")
+    return np.stack([np.asarray(channels[c], dtype=np.float64) for c in "RGB"], axis=-1)
+
+
+def check_engine_folder(folder: str | os.PathLike, case_ids: list[str], field: str = "--model-images") -> Path:
+    """The folder of an engine's images as a Path, or InputError naming ``field`` unless it is a
+    folder holding the image ``<case id>.exr`` of at least one of ``case_ids`` (else every Case
+    would be "not covered" and a CI run would pass on nothing), checked before any work."""
+    path = Path(folder)
+    if not path.is_dir():
+        raise InputError(field, str(folder), "no such folder" if not path.exists() else "is not a folder")
+    if not any((path / f"{case_id}.exr").is_file() for case_id in case_ids):
+        example = f" (e.g. {case_ids[0]}.exr)" if case_ids else ""
+        raise InputError(field, str(folder), f"holds none of the {len(case_ids)} Cases' images <case id>.exr"
+                                             f"{example}: `skyref suite --export-cases DIR` lists the Cases")
+    return path
 
 
 class _EngineImages:
@@ -64,10 +74,14 @@ class _EngineImages:
         image = engine_image(self.folder, result.case_id)
         if image is None:
             return ModelResult(self.name, None, not_covered=f"no {result.case_id}.exr in {self.folder}")
+        path = str(self.folder / f"{result.case_id}.exr")
         expected = result.reference.radiance.shape
         if image.shape != expected:
-            raise InputError("model image", str(self.folder / f"{result.case_id}.exr"),
-                             f"has shape {image.shape}, the Case needs {expected}")
+            raise InputError("model image", path, f"has shape {image.shape}, the Case needs {expected}")
+        try:
+            check_model_image(image, result.reference.radiance, result.case.mode, result.valid)
+        except InputError as error:  # its message names the pixel; this one names the file too
+            raise InputError("model image", path, f"{error.reason}; the first is {error.value}") from None
         image = np.where(result.valid[..., None], image, np.nan)
         return model_result(self, result, image)
 
