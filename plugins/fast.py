@@ -144,10 +144,10 @@ NODES = 6
 DEFENSIVE = 0.3
 #: The largest share of continuation directions drawn from the lobe about the sun (``sun_lobe_share``).
 SUN_LOBE_SHARE = 0.3
-#: Russian roulette leaves a path alone while its MIS-weighted throughput is at least this, else it
-#: survives with probability throughput/this (``FastCore.radiance``) ...
+#: Russian roulette: a path survives with probability min(W/this, ``MAX_SURVIVAL``), W its MIS-weighted
+#: throughput (``FastCore.radiance``) ...
 ROULETTE_THROUGHPUT = 1.0 / 3.0
-#: ... and never with a probability above this, so that every path ends.
+#: ... never above this, so that every path ends.
 MAX_SURVIVAL = 0.95
 #: ``split_count``'s budget: density evaluations per Gauss–Legendre node of a clear Earth segment
 #: (earth-bruneton: 16 level pieces and 2 shadow cuts, 3 constituents) ...
