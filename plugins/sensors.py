@@ -44,7 +44,7 @@ import drjit as dr
 import mitsuba as mi
 import numpy as np
 
-from skyref.errors import InputError, finite
+from skyref.errors import InputError, finite, finite_text
 from skyref.scenes.projection import PERSPECTIVE_DEFAULTS, Directions, Fisheye, LatLong, Projection, drjit_namespace
 from skyref.scenes.projection import projection as camera_projection
 
@@ -73,7 +73,7 @@ def parsed_directions(text) -> list[list[float]]:
     rows = [row.split() for row in text.split(",")] if isinstance(text, str) else [[]]
     if any(len(row) != 3 for row in rows):
         raise InputError("directions", text, 'must be a string "x y z, x y z, ..."')
-    return [[finite("directions", c) for c in row] for row in rows]
+    return [[finite_text("directions", c) for c in row] for row in rows]
 
 
 def observer(props: mi.Properties) -> mi.ScalarPoint3f:

@@ -25,7 +25,7 @@ import numpy as np
 
 from skyref.atmosphere.spectrum import (SPECTRAL_WAVELENGTHS, cie_xyz, cie_y_normalisation, solar_irradiance,
                                         xyz_to_rec709)
-from skyref.errors import InputError, positive
+from skyref.errors import InputError, finite_text, positive
 from skyref.scenes.case import Case
 from skyref.scenes.projection import check_camera
 
@@ -79,7 +79,9 @@ MAX_LANES = 2 ** 32 - 1
 def pass_memory_limit() -> int:
     """The bytes a pass may take: ``SKYREF_PASS_MEMORY_GIB`` GiB if set, else ``PASS_MEMORY``."""
     text = os.environ.get("SKYREF_PASS_MEMORY_GIB")
-    return PASS_MEMORY if text is None else int(positive("SKYREF_PASS_MEMORY_GIB", text) * 2 ** 30)
+    if text is None:
+        return PASS_MEMORY
+    return int(positive("SKYREF_PASS_MEMORY_GIB", finite_text("SKYREF_PASS_MEMORY_GIB", text)) * 2 ** 30)
 
 
 def check_pass_size(camera: dict[str, Any], pass_spp: int) -> int:

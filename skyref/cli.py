@@ -155,27 +155,66 @@ def _run_suite(cases: list, out: str, models: list, images: str | None, quiet: b
                sun_models: list | None = None, validation: str | None = None, all_threads: bool = False) -> dict:
     from pathlib import Path
 
+    import time
+
     from skyref.validate.leaderboard import format_leaderboards
-    from skyref.validate.suite import run_suite, suite_scores
+    from skyref.validate.suite import plan_line, run_suite, suite_scores
 
     document = _validation_document(validation, out)
+    done = [0, time.perf_counter()]  # Cases done, when the last one finished
+    bars = _PassBars(quiet)
 
     def progress(case_id: str, what: str) -> None:
+        bars.close()
+        now = time.perf_counter()
+        done[0] += 1
         if not quiet:
-            print(f"  {case_id}: reference {what}, scored", flush=True)
+            print(f"[{done[0]}/{len(cases)}] {case_id}: reference {what}, scored ({now - done[1]:.1f} s)", flush=True)
+        done[1] = now
 
     if images:
         from skyref.validate.suite import check_engine_folder
 
         _check_engine_name(Path(images), models + (sun_models or []))
         check_engine_folder(images, [c.case_id for c in cases])
+    if not quiet:
+        print(plan_line(cases, out), flush=True)
+    done[1] = time.perf_counter()
     with _cluster(scheduler) as client, _resumable(lambda: _kept_references(Path(out) / "references"),
                                                    "rerun the same command to resume: the kept references are reused"):
-        results = run_suite(cases, out, models, Path(images) if images else None, progress, client, sun_models,
-                            document, deterministic=not all_threads)
+        try:
+            results = run_suite(cases, out, models, Path(images) if images else None, progress, client, sun_models,
+                                document, deterministic=not all_threads,
+                                pass_progress=bars.update if bars.on else None)
+        finally:
+            bars.close()
     print(format_leaderboards(results))
     print(f"report: {Path(out) / 'report.html'}")
     return suite_scores(results)
+
+
+class _PassBars:
+    """A tqdm bar on stderr of the passes of the reference being rendered (with its ETA); off when
+    quiet or when stderr is not a terminal (CI logs keep only the per-Case lines)."""
+
+    def __init__(self, quiet: bool):
+        self.on = not quiet and sys.stderr.isatty()
+        self.bar = None
+
+    def update(self, case_id: str, done: int, total: int) -> None:
+        if self.bar is None:
+            from tqdm import tqdm
+
+            # from the first finished pass on (its rate and ETA from the next); each pass shown
+            self.bar = tqdm(total=total, initial=done, desc=f"  {case_id} passes", unit="pass", file=sys.stderr,
+                            leave=False, mininterval=0, miniters=1)
+        else:
+            self.bar.update(done - self.bar.n)
+
+    def close(self) -> None:
+        if self.bar is not None:
+            self.bar.close()
+            self.bar = None
 
 
 def _check_engine_name(folder: Path, models: list) -> None:
@@ -479,7 +518,8 @@ def parser() -> argparse.ArgumentParser:
     suite.add_argument("--validation", metavar="FILE", help="a validation.json of `skyref validate` for the "
                        "report (default: OUT/validation.json if there is one)")
     _all_threads_argument(suite)
-    suite.add_argument("--quiet", action="store_true")
+    suite.add_argument("--quiet", action="store_true",
+                       help="no plan line, per-Case lines or pass bar (the leaderboard is still printed)")
     suite.set_defaults(run=_suite)
 
     validate = commands.add_parser("validate", help="check the reference against independent solvers and "
@@ -509,7 +549,8 @@ def parser() -> argparse.ArgumentParser:
     demo.add_argument("--validation", metavar="FILE", help="a validation.json of `skyref validate` for the "
                       "report (default: OUT/validation.json if there is one)")
     _all_threads_argument(demo)
-    demo.add_argument("--quiet", action="store_true")
+    demo.add_argument("--quiet", action="store_true",
+                      help="no plan line, per-Case lines or pass bar (the leaderboard is still printed)")
     demo.set_defaults(run=_demo)
     return top
 

@@ -70,7 +70,10 @@ def interruption(error: BaseException) -> bool:
 
 
 def finite(field: str, value: Any) -> float:
-    """Return ``value`` as a float, or raise InputError if it is not a finite number."""
+    """Return ``value`` as a float, or raise InputError if it is not a finite number (a bool or a
+    string, such as TOML's ``true`` or ``"1e3"``, is not a number)."""
+    if isinstance(value, bool | str | bytes):
+        raise InputError(field, value, "must be a number")
     try:
         x = float(value)
     except (TypeError, ValueError):
@@ -78,6 +81,15 @@ def finite(field: str, value: Any) -> float:
     if not math.isfinite(x):
         raise InputError(field, value, "must be finite")
     return x
+
+
+def finite_text(field: str, text: str) -> float:
+    """The finite number that ``text`` spells (an environment variable, a plugin's string
+    property), or InputError."""
+    try:
+        return finite(field, float(text))
+    except ValueError:
+        raise InputError(field, text, "must be a number") from None
 
 
 def positive(field: str, value: Any) -> float:

@@ -1,5 +1,6 @@
 """Session-wide test settings (model tables are cached in a per-run folder, never in ~/.cache) and
-the helpers of the command-line tests: a made-up reference EXR and the one-line error check."""
+the helpers of the command-line tests: a made-up reference EXR, the one-line error check and
+``no_render``."""
 
 import numpy as np
 import pytest
@@ -36,3 +37,22 @@ def one_line_error(capsys):
         assert len(err.strip().splitlines()) == 1 and "Traceback" not in err, err
         return err
     return read
+
+
+def _nothing_renders(*args, **kwargs):
+    raise AssertionError("rendered despite a bad input")
+
+
+@pytest.fixture
+def no_render(monkeypatch):
+    """Rendering or running a suite fails the test; the value is the failing function, for
+    replacing others."""
+    import skyref.scenes.job as job_module
+    import skyref.validate.cache as cache_module
+    import skyref.validate.suite as runner_module
+
+    monkeypatch.setattr(job_module, "render_job", _nothing_renders)
+    monkeypatch.setattr(job_module, "render_pass", _nothing_renders)
+    monkeypatch.setattr(cache_module, "render_case", _nothing_renders)
+    monkeypatch.setattr(runner_module, "run_suite", _nothing_renders)
+    return _nothing_renders

@@ -13,7 +13,6 @@ import OpenEXR
 import pytest
 
 import skyref.scenes.job as job_module
-import skyref.validate.cache as cache_module
 import skyref.validate.suite as runner_module
 from skyref.atmosphere.presets import load_atmosphere
 from skyref.cli import main
@@ -26,19 +25,6 @@ from skyref.scenes.suite import quick_suite
 
 RENDER = ["render", "sky", "--atmosphere", "earth-bruneton", "--sun-elevation", "10", "--width", "16",
           "--height", "8", "--spp", "8", "--quiet"]
-
-
-def _nothing_renders(*args, **kwargs):
-    raise AssertionError("rendered despite a bad input")
-
-
-@pytest.fixture
-def no_render(monkeypatch):
-    """Rendering or running a suite fails the test."""
-    monkeypatch.setattr(job_module, "render_job", _nothing_renders)
-    monkeypatch.setattr(job_module, "render_pass", _nothing_renders)
-    monkeypatch.setattr(cache_module, "render_case", _nothing_renders)
-    monkeypatch.setattr(runner_module, "run_suite", _nothing_renders)
 
 
 @pytest.mark.parametrize("change, message", [
@@ -149,7 +135,7 @@ def test_suite_checks_its_files_before_rendering_anything(make, change, message,
 def test_score_reads_its_baseline_and_json_folder_before_scoring(no_render, one_line_error, tmp_path, monkeypatch):
     import skyref.validate.evaluate as evaluate_module
 
-    monkeypatch.setattr(evaluate_module, "case_result", _nothing_renders)
+    monkeypatch.setattr(evaluate_module, "case_result", no_render)
     reference = tmp_path / "ref.exr"
     assert main(["score", "--reference", str(reference), "--baseline", str(tmp_path / "old.json")]) == 2
     assert "--baseline" in one_line_error()

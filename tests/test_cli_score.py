@@ -114,3 +114,64 @@ def test_suite_without_out_or_export_cases_exits_2(tmp_path, one_line_error, mon
     assert main(["suite", "--quick"]) == 2
     assert "--out" in one_line_error()
     assert list(tmp_path.iterdir()) == []
+
+
+class _Terminal:
+    """A stderr that says it is a terminal (so the pass bars show) and keeps what was written."""
+
+    def __init__(self):
+        self.text = ""
+
+    def write(self, text: str) -> int:
+        self.text += text
+        return len(text)
+
+    def flush(self) -> None:
+        pass
+
+    def isatty(self) -> bool:
+        return True
+
+
+@pytest.fixture
+def small_suite(monkeypatch):
+    """``skyref suite --quick`` runs ``cases`` (tiny sky Cases; fewer with ``cases[:] = ...``)."""
+    import skyref.scenes.suite as suite_module
+
+    cases = [suite_case("earth-bruneton", None, sun, 2.0, "latlong", "rgb", 8, 256) for sun in (20.0, 40.0)]
+    monkeypatch.setattr(suite_module, "quick_suite", lambda: list(cases))
+    return cases
+
+
+def test_suite_prints_a_plan_and_a_numbered_line_per_case(small_suite, tmp_path, capsys, monkeypatch):
+    out = tmp_path / "out"
+    first, second = small_suite
+    small_suite[:] = [first]
+    assert main(["suite", "--quick", "--out", str(out), "--model", "fog-exp"]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert lines[0].startswith("plan: 1 Case, 0 references cached, 1 to render (estimate: ~")
+    assert "estimate" in lines[0] and "s a sample" in lines[0]
+    assert lines[1].startswith(f"[1/1] {first.case_id}: reference rendered, scored (") and lines[1].endswith(" s)")
+    small_suite[:] = [first, second]
+    terminal = _Terminal()
+    monkeypatch.setattr("sys.stderr", terminal)
+    assert main(["suite", "--quick", "--out", str(out), "--model", "fog-exp"]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert lines[0].startswith("plan: 2 Cases, 1 reference cached, 1 to render (estimate: ~")
+    assert lines[1].startswith(f"[1/2] {first.case_id}: reference cached, scored (")
+    assert lines[2].startswith(f"[2/2] {second.case_id}: reference rendered, scored (")
+    assert f"{second.case_id} passes" in terminal.text and "/4 [" in terminal.text  # its 4 passes, on the bar
+
+
+def test_suite_quiet_prints_no_plan_progress_or_bar(small_suite, tmp_path, capsys, monkeypatch):
+    terminal = _Terminal()
+    monkeypatch.setattr("sys.stderr", terminal)
+    assert main(["suite", "--quick", "--out", str(tmp_path / "out"), "--model", "fog-exp", "--quiet"]) == 0
+    output = capsys.readouterr().out
+    assert "plan:" not in output and "[1/2]" not in output and terminal.text == ""
+
+
+def test_suite_off_a_terminal_keeps_the_per_case_lines_but_no_bar(small_suite, tmp_path, capsys):
+    assert main(["suite", "--quick", "--out", str(tmp_path / "out"), "--model", "fog-exp"]) == 0
+    captured = capsys.readouterr()
+    assert "[2/2]" in captured.out and "passes" not in captured.err

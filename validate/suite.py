@@ -108,16 +108,61 @@ def render_on_cluster(cases: list[SuiteCase], cache: ReferenceCache, scheduler: 
         return {futures[f].case_id: cache.add(futures[f].case, f.result()) for f in as_completed(futures)}
 
 
+#: Estimated seconds per sample (one sample of one pixel) of a reference render, by mode: the fast
+#: integrator on one thread, from ``benchmarks/suite_cost.py`` (README: 8.8–11 s for a 128×64 rgb
+#: latlong at 256 spp, ~4.7e-6 s a sample; spectral ~1.3× that). An estimate of this kind of machine.
+SECONDS_PER_SAMPLE = {"rgb": 4.7e-6, "spectral": 1.3 * 4.7e-6}
+
+
+def suite_plan(cases: list[SuiteCase], out: str | os.PathLike) -> dict[str, int]:
+    """Case id → the samples per pixel still to render for its reference in ``out``'s cache (0:
+    cached); reads the cache, renders nothing."""
+    folder = Path(out) / "references"
+    cache = ReferenceCache(folder) if folder.is_dir() else None  # (creating no folder)
+    plan = {}
+    for suite_case in cases:
+        todo = (0, suite_case.spp) if cache is None else cache.missing(suite_case.case, suite_case.spp)
+        plan[suite_case.case_id] = 0 if todo is None else todo[1]
+    return plan
+
+
+def estimated_seconds(cases: list[SuiteCase], plan: dict[str, int]) -> float:
+    """The estimated render time of ``plan`` (``suite_plan``): spp × pixels × ``SECONDS_PER_SAMPLE``."""
+    return sum(plan[c.case_id] * c.case.camera["width"] * c.case.camera["height"] * SECONDS_PER_SAMPLE[c.case.mode]
+               for c in cases)
+
+
+def plan_line(cases: list[SuiteCase], out: str | os.PathLike) -> str:
+    """One line: how many Cases, how many references are cached and how many will be rendered,
+    and the estimated render time (``estimated_seconds``)."""
+    plan = suite_plan(cases, out)
+    todo = sum(1 for spp in plan.values() if spp)
+    seconds = estimated_seconds(cases, plan)
+    return (f"plan: {len(cases)} Case{'s' * (len(cases) != 1)}, {len(cases) - todo} reference"
+            f"{'s' * (len(cases) - todo != 1)} cached, {todo} to render (estimate: ~{_duration(seconds)} "
+            f"on one thread at {SECONDS_PER_SAMPLE['rgb']:.2g} s a sample, spectral ×1.3)")
+
+
+def _duration(seconds: float) -> str:
+    if seconds < 60:
+        return f"{seconds:.0f} s"
+    if seconds < 3600:
+        return f"{seconds / 60:.0f} min"
+    return f"{seconds / 3600:.1f} h"
+
+
 def run_suite(cases: list[SuiteCase], out: str | os.PathLike, models: list[Any], images: Path | None = None,
               progress: Callable[[str, str], None] | None = None, scheduler: Any = None,
               sun_models: list[Any] | None = None, validation: dict[str, Any] | None = None,
-              deterministic: bool = True) -> list[CaseResult]:
+              deterministic: bool = True,
+              pass_progress: Callable[[str, int, int], None] | None = None) -> list[CaseResult]:
     """Score ``models`` on every Case; write ``scores.json`` and ``report.html`` into ``out``;
     ``progress(case_id, what)`` after each Case ("cached", "rendered" or "extended"); missing
     references rendered on the ``scheduler``'s cluster when one is given. ``sun_models`` are scored
     on the sunlight Cases (default: those of ``models`` with the sun capability). ``validation``: a
     ``validation.json`` document of ``skyref validate``, for the report's section. ``deterministic``
-    False renders the references missing here on every Dr.Jit thread (``ReferenceCache``)."""
+    False renders the references missing here on every Dr.Jit thread (``ReferenceCache``).
+    ``pass_progress(case_id, done, total)`` after each pass of a reference rendered here."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     cache = ReferenceCache(out / "references", deterministic)
@@ -125,7 +170,9 @@ def run_suite(cases: list[SuiteCase], out: str | os.PathLike, models: list[Any],
     on_cluster = render_on_cluster(cases, cache, scheduler) if scheduler is not None else {}
     results = []
     for suite_case in cases:
-        reference, what = cache.reference(suite_case.case, suite_case.spp)
+        passes = None if pass_progress is None else \
+            (lambda done, total, case_id=suite_case.case_id: pass_progress(case_id, done, total))
+        reference, what = cache.reference(suite_case.case, suite_case.spp, progress=passes)
         what = on_cluster.get(suite_case.case_id, what)
         result = case_result(suite_case.case_id, suite_case.case, reference, models)
         if engine:
