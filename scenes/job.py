@@ -1,19 +1,21 @@
 """Resumable, optionally distributed renders of a Case: passes accumulated in a job folder.
 
-A job is a Case with its render settings (integrator, max_depth, seed). Its passes are
-numbered 0, 1, …; pass ``i`` of ``n_i`` samples per pixel is one ``mi.render`` with the
-seed ``pass_seed(seed, i)`` (``scenes.render``), so a pass image depends only on the job
+A job is a Case with its render settings (integrator, max_depth, seed, and ``first_pass``,
+0 unless the job extends an earlier render of the same seed). Its passes are numbered 0, 1, …;
+pass ``i`` of ``n_i`` samples per pixel is one ``mi.render`` with the seed
+``pass_seed(seed, first_pass + i)`` (``scenes.render``), so a pass image depends only on the job
 and ``(i, n_i)``, never on where or when it was rendered.
 
 The job folder holds
-- ``job.json``: the job (``Case.to_dict()``, integrator, max_depth, seed); a folder of
-  another job is refused;
+- ``job.json``: the job (``Case.to_dict()``, integrator, max_depth, seed, aovs, and first_pass
+  when not 0); a folder of another job is refused (``JobConflict``, saying what differs);
 - ``pass_00012.npz``: one finished pass (``radiance`` (H, W, 3) float64, ``xyz`` in
   spectral mode, ``spp``, ``index``, ``seed`` — the Mitsuba seed —, ``seconds``), written
   to a temporary file and moved into place (``os.replace``), so a killed process (SIGINT
   or SIGKILL) leaves only complete passes; stale temporary files are removed.
 A lock (``fcntl.flock`` on ``.lock``, released by the kernel when the process dies) keeps
-two processes from rendering the same job at once.
+two processes from rendering the same job at once. A run that fails before it saves a pass
+removes the folder if it made it (then holding only its ``job.json`` and ``.lock``).
 
 ``render_job`` loads the finished passes, renders the missing ones and merges them
 (``merge_passes``: the sample-weighted mean and the standard error
@@ -21,7 +23,7 @@ two processes from rendering the same job at once.
 deterministic function of the job and the request:
 - ``spp=N``: the passes of ``pass_plan(N, pass_spp)``; the passes already in the folder
   must be a prefix of that plan (a folder rendered to a target error is one, for N a
-  multiple of its pass size);
+  multiple of its pass size), else ``JobConflict``;
 - ``target_error=REL``: the shortest prefix 0..k−1 of the passes, k ≥ ``MIN_PASSES``,
   whose error estimate (``relative_error``: the 95th percentile of stderr/radiance over
   the pixel channels with radiance above ``NEGLIGIBLE`` × the median positive radiance)
@@ -39,6 +41,7 @@ from __future__ import annotations
 import json
 import math
 import re
+import shutil
 import time
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
@@ -51,15 +54,12 @@ import numpy as np
 from skyref.errors import InputError, one_line
 from skyref.scenes.case import Case
 from skyref.files import atomic_output, locked
-from skyref.scenes.render import (DEFAULT_INTEGRATOR, DEFAULT_PASS_SPP, MIN_PASSES, Rendered, _pass_image, check_pass_size,
-                                  merge_aovs, merge_passes, pass_plan, pass_size, pass_seed, single_thread)
+from skyref.scenes.render import (DEFAULT_INTEGRATOR, DEFAULT_PASS_SPP, MIN_PASSES, PERCENTILE, Rendered, _pass_image,
+                                  check_pass_size, merge_aovs, merge_passes, pass_plan, pass_size, pass_seed,
+                                  relative_error, render_record, single_thread)
 
-#: Pixel channels with radiance at most this fraction of the median positive radiance are
-#: left out of the error estimate (their relative error is meaningless, e.g. a black ground).
-NEGLIGIBLE = 1e-3
-#: The percentile of the per-pixel-channel relative standard error that must reach the target.
-PERCENTILE = 95.0
 JOB_FILE = "job.json"
+_LOCK_FILE = ".lock"
 _PASS_FILE = re.compile(r"^pass_(\d{5,})\.npz$")
 _AOV_PREFIX = "aov_"
 
@@ -77,10 +77,11 @@ class PassJob:
     deterministic: bool = True
     device: str = "llvm"
     aovs: bool = False
+    first_pass: int = 0
 
     @property
     def mitsuba_seed(self) -> int:
-        return pass_seed(self.seed, self.index)
+        return pass_seed(self.seed, self.first_pass + self.index)
 
 
 @dataclass(frozen=True)
@@ -122,16 +123,9 @@ class JobProgress:
         return text
 
 
-# --------------------------------------------------------------------------- merging
-
-def relative_error(radiance: np.ndarray, stderr: np.ndarray) -> float:
-    """The ``PERCENTILE``th percentile of stderr/radiance over the pixel channels whose
-    radiance exceeds ``NEGLIGIBLE`` × the median positive radiance (0 for a black image)."""
-    positive = radiance[radiance > 0]
-    if positive.size == 0:
-        return 0.0
-    mask = radiance > NEGLIGIBLE * np.median(positive)
-    return float(np.percentile(stderr[mask] / radiance[mask], PERCENTILE))
+class JobConflict(InputError):
+    """A job folder that holds another job, passes of another plan or a pass file of another job
+    (exit code 2, as any InputError); its reason says what differs and the remedy."""
 
 
 # --------------------------------------------------------------------------- worker side
@@ -166,8 +160,10 @@ def render_pass(job: PassJob) -> tuple[np.ndarray, np.ndarray | None, dict[str, 
 
 # --------------------------------------------------------------------------- the job folder
 
-def _description(case: Case, integrator: str, max_depth: int, seed: int, aovs: bool) -> dict[str, Any]:
-    return {"case": case.to_dict(), "integrator": integrator, "max_depth": max_depth, "seed": seed, "aovs": aovs}
+def _description(case: Case, integrator: str, max_depth: int, seed: int, aovs: bool, first_pass: int) -> dict[str, Any]:
+    """What ``job.json`` holds (``first_pass`` only when not 0: the folders of earlier versions stay valid)."""
+    description = {"case": case.to_dict(), "integrator": integrator, "max_depth": max_depth, "seed": seed, "aovs": aovs}
+    return description | ({"first_pass": first_pass} if first_pass else {})
 
 
 def pass_path(job_dir: Path, index: int) -> Path:
@@ -186,8 +182,17 @@ def save_pass(job_dir: Path, job: PassJob, radiance: np.ndarray, xyz: np.ndarray
     return Pass(arrays["radiance"], arrays.get("xyz"), job.spp, job.index, seconds, dict(aovs))
 
 
-def load_passes(job_dir: Path, seed: int) -> dict[int, Pass]:
-    """The finished passes of a job folder, by index (temporary files of killed runs removed)."""
+def finished_passes(job_dir: str | Path) -> list[int]:
+    """The sorted indices of the pass files in a job folder (none if there is no folder); the files
+    are neither read nor checked (``load_passes``)."""
+    job_dir = Path(job_dir)
+    names = [path.name for path in job_dir.iterdir()] if job_dir.is_dir() else []
+    return sorted(int(match.group(1)) for match in map(_PASS_FILE.match, names) if match)
+
+
+def load_passes(job_dir: Path, seed: int, first_pass: int = 0) -> dict[int, Pass]:
+    """The finished passes of a job folder, by index (temporary files of killed runs removed);
+    JobConflict for a pass file of another job or pass."""
     passes = {}
     for path in Path(job_dir).iterdir():
         if path.name.endswith(".tmp"):
@@ -198,8 +203,10 @@ def load_passes(job_dir: Path, seed: int) -> dict[int, Pass]:
             continue
         with np.load(path) as data:
             index = int(data["index"])
-            if index != int(match.group(1)) or int(data["seed"]) != pass_seed(seed, index):
-                raise InputError("job folder", str(path), "pass file of another job or pass")
+            if index != int(match.group(1)) or int(data["seed"]) != pass_seed(seed, first_pass + index):
+                raise JobConflict("pass file", str(path), f"is pass {index} of Mitsuba seed {int(data['seed'])}, not "
+                                  f"of this job: delete it (that pass is rendered again) or use another job folder "
+                                  "(--job)")
             aovs = {key[len(_AOV_PREFIX):]: data[key] for key in data.files if key.startswith(_AOV_PREFIX)}
             passes[index] = Pass(data["radiance"], data["xyz"] if "xyz" in data else None, int(data["spp"]),
                                  index, float(data["seconds"]), aovs)
@@ -207,14 +214,51 @@ def load_passes(job_dir: Path, seed: int) -> dict[int, Pass]:
 
 
 def _open_job(job_dir: Path, description: dict[str, Any]) -> None:
+    """Make the job folder, or check that it holds this job (``JobConflict`` saying what differs)."""
+    if job_dir.exists() and not job_dir.is_dir():
+        raise InputError("job folder", str(job_dir), "is a file, not a job folder: name a folder (--job)")
     job_dir.mkdir(parents=True, exist_ok=True)
     path = job_dir / JOB_FILE
     if path.is_file():
-        if json.loads(path.read_text()) != json.loads(json.dumps(description)):
-            raise InputError("job folder", str(job_dir), "holds another job (Case or render settings differ)")
+        held = json.loads(path.read_text())
+        differences = _differences(held, json.loads(json.dumps(description)))
+        if differences:
+            raise JobConflict("job folder", str(job_dir), f"holds another job ({'; '.join(differences)}): use "
+                              "another job folder (--job), delete it, or rerun with the settings it holds")
     else:
         with atomic_output(path, ".tmp") as temporary:
             temporary.write_text(json.dumps(description, indent=2, sort_keys=True))
+
+
+def _differences(held: dict[str, Any], wanted: dict[str, Any]) -> list[str]:
+    """What differs between the job a folder holds and this run's, e.g. "its seed is 0, this run's 3"
+    or "its Case differs in camera, sun"."""
+    differences = []
+    for key in sorted(held.keys() | wanted.keys()):
+        theirs, ours = held.get(key), wanted.get(key)
+        if theirs == ours:
+            continue
+        if key == "case" and isinstance(theirs, dict):
+            parts = sorted(k for k in theirs.keys() | ours.keys() if theirs.get(k) != ours.get(k))
+            differences.append(f"its Case differs in {', '.join(parts)}")
+        else:
+            differences.append(f"its {key} is {theirs!r}, this run's {ours!r}")
+    return differences
+
+
+@contextmanager
+def _job_folder(job_dir: Path, description: dict[str, Any]) -> Iterator[None]:
+    """The job folder opened (``_open_job``) for the block. If the block fails and this call made
+    the folder, the folder is removed unless it holds more than this run's ``job.json`` and
+    ``.lock``: a run that saved no pass leaves nothing behind, and passes are never removed."""
+    made = not job_dir.exists()
+    try:
+        _open_job(job_dir, description)
+        yield
+    except BaseException:
+        if made and job_dir.is_dir() and {p.name for p in job_dir.iterdir()} <= {JOB_FILE, _LOCK_FILE}:
+            shutil.rmtree(job_dir, ignore_errors=True)
+        raise
 
 
 # --------------------------------------------------------------------------- planning
@@ -237,12 +281,19 @@ class _Plan:
         # Running Σ n_i, Σ n_i x_i, Σ n_i x_i² of the first ``summed`` passes (float64).
         self.summed, self.sums = 0, [0, 0.0, 0.0]
         self.parallel = 1  # passes rendered at once (a cluster's worker threads), for the ETA
-        if self.plan is not None:
-            for index, done in passes.items():
-                if index < len(self.plan) and done.spp != self.plan[index]:
-                    raise InputError("job folder", f"pass {index} has {done.spp} spp",
-                                     f"the plan of spp={spp}, pass_spp={pass_spp} needs {self.plan[index]}; "
-                                     "use a new folder or the same --spp/--pass-spp")
+
+    def check_folder(self, job_dir: Path, spp: int | None, pass_spp: int) -> None:
+        """JobConflict unless the passes in ``job_dir`` are those of a fixed plan (pass i of
+        ``plan[i]`` spp); the remedy names the --spp and --pass-spp of the folder's passes."""
+        clash = next((i for i in sorted(self.passes) if self.plan and i < len(self.plan)
+                      and self.passes[i].spp != self.plan[i]), None)
+        if clash is None:
+            return
+        size = self.passes[clash].spp
+        raise JobConflict("job folder", str(job_dir), f"its passes are of {size} spp, but this run's plan "
+                          f"(spp={spp}, pass_spp={pass_spp}) has passes of {self.plan[clash]}: rerun with --spp "
+                          f"{max(len(self.passes), MIN_PASSES) * size} --pass-spp {size} (its passes), use another "
+                          "job folder (--job) or delete it")
 
     def spp_of(self, index: int) -> int:
         if index in self.passes:
@@ -306,11 +357,13 @@ class _Plan:
 def render_job(case: Case, job_dir: str | Path, integrator: str = DEFAULT_INTEGRATOR, max_depth: int = -1, seed: int = 0,
                spp: int | None = None, target_error: float | None = None, pass_spp: int = DEFAULT_PASS_SPP,
                scheduler: Any = None, progress: Callable[[JobProgress], None] | None = None,
-               deterministic: bool = True, device: str = "llvm", aovs: bool = False) -> Rendered:
+               deterministic: bool = True, device: str = "llvm", aovs: bool = False, first_pass: int = 0) -> Rendered:
     """Render ``case`` in the job folder ``job_dir`` to ``spp`` samples per pixel or to a
     ``target_error`` (module docstring), reusing its finished passes; ``progress`` after each
-    new pass. ``scheduler``: None renders in this process; a ``dask.distributed`` scheduler
-    address (or a ``Client``) renders the missing passes on that cluster. ``deterministic``
+    new pass; ``first_pass``: the pass seeds continue an earlier render of the same seed that had
+    that many passes (``scenes.render.render_case``'s ``first_pass``). ``scheduler``: None renders
+    in this process; a ``dask.distributed`` scheduler address (or a ``Client``) renders the missing
+    passes on that cluster. ``deterministic``
     renders each pass on one Dr.Jit thread (``scenes.render.single_thread``), so that a pass is bitwise
     the same wherever and whenever it is rendered; False uses every thread, and a pass
     rendered again may differ in its last float32 bits. (For a cluster, run one
@@ -321,17 +374,17 @@ def render_job(case: Case, job_dir: str | Path, integrator: str = DEFAULT_INTEGR
     integrator_dict(integrator, max_depth, aovs)  # validate before anything is written
     check_integrator(case, integrator)
     planned = _Plan(spp, target_error, pass_spp, {}).plan
-    pass_seed(seed, len(planned) - 1 if planned else 0)  # the seed (and a fixed plan's passes) checked
+    pass_seed(seed, first_pass + (len(planned) - 1 if planned else 0))  # the seed (and a fixed plan's passes) checked
     check_pass_size(case.camera, max(planned) if planned else pass_size(pass_spp))
     use_mode(case.mode, device)  # a device that is missing here fails before the folder is made
     job_dir = Path(job_dir)
-    description = _description(case, integrator, max_depth, seed, aovs)
+    description = _description(case, integrator, max_depth, seed, aovs, first_pass)
     start = time.perf_counter()
-    _open_job(job_dir, description)
-    with locked(job_dir / ".lock"):
-        plan = _Plan(spp, target_error, pass_spp, load_passes(job_dir, seed))
+    with _job_folder(job_dir, description), locked(job_dir / _LOCK_FILE):
+        plan = _Plan(spp, target_error, pass_spp, load_passes(job_dir, seed, first_pass))
+        plan.check_folder(job_dir, spp, pass_spp)
         job = {"case": description["case"], "integrator": integrator, "max_depth": max_depth, "seed": seed,
-               "aovs": aovs}
+               "aovs": aovs, "first_pass": first_pass}
 
         def pass_job(index: int) -> PassJob:
             return PassJob(**job, index=index, spp=plan.spp_of(index), deterministic=deterministic, device=device)
@@ -351,8 +404,9 @@ def render_job(case: Case, job_dir: str | Path, integrator: str = DEFAULT_INTEGR
     spp = [p.spp for p in prefix]
     mean, stderr, xyz = merge_passes(spp, [p.radiance for p in prefix],
                                      None if case.mode == "rgb" else [p.xyz for p in prefix])
-    return Rendered(mean, stderr, xyz, _record(description, prefix, relative_error(mean, stderr), target_error,
-                                               time.perf_counter() - start), merge_aovs(spp, [p.aovs for p in prefix]))
+    record = render_record(integrator, max_depth, seed, aovs, spp, sum(p.seconds for p in prefix),
+                           time.perf_counter() - start, relative_error(mean, stderr), target_error)
+    return Rendered(mean, stderr, xyz, record, merge_aovs(spp, [p.aovs for p in prefix]))
 
 
 #: Seconds to wait for a ``dask.distributed`` scheduler to answer before giving up (dask's own
@@ -416,18 +470,3 @@ def _render_distributed(scheduler: Any, plan: _Plan, pass_job: Callable[[int], P
             future.cancel()
         return length
 
-
-def _record(description: dict[str, Any], passes: list[Pass], estimate: float, target: float | None,
-            seconds: float) -> dict[str, Any]:
-    import drjit as dr
-    import mitsuba as mi
-
-    from skyref import __version__
-
-    return {"integrator": description["integrator"], "spp": sum(p.spp for p in passes),
-            "passes": [p.spp for p in passes], "seed": description["seed"], "max_depth": description["max_depth"],
-            "aovs": description["aovs"],
-            "seconds": sum(p.seconds for p in passes), "wall_seconds": seconds,
-            "relative_error_p95": estimate, "target_error": target,
-            "versions": {"skyref": __version__, "mitsuba": mi.__version__, "drjit": dr.__version__},
-            "ground": "float64-built triangle mesh in the observer frame (scenes.ground)"}

@@ -44,7 +44,7 @@ from typing import Any
 
 import numpy as np
 
-from skyref.errors import InputError, finite, in_range
+from skyref.errors import InputError, checked_keys, finite, in_range
 
 Vector = tuple[Any, Any, Any]
 
@@ -356,6 +356,10 @@ def projection(camera: dict) -> Projection:
 
 #: The projections a camera may name (``projection``'s docstring).
 PROJECTIONS = ("latlong", "fisheye", "perspective", "directions")
+#: The keys a camera of each projection may have (``check_camera``: any other is an error).
+CAMERA_KEYS = {"latlong": ("projection", "width", "height"), "fisheye": ("projection", "width", "height"),
+               "perspective": ("projection", "width", "height", *PERSPECTIVE_DEFAULTS),
+               "directions": ("projection", "width", "height", "directions")}
 
 
 def check_camera(camera: Any, names: dict[str, str] | None = None) -> dict[str, Any]:
@@ -378,6 +382,7 @@ def check_camera(camera: Any, names: dict[str, str] | None = None) -> dict[str, 
     kind = camera.get("projection")
     if kind not in PROJECTIONS:
         raise InputError(named("projection"), kind, f"must be one of {', '.join(PROJECTIONS)}")
+    checked_keys(camera, CAMERA_KEYS[kind], "camera")
     checked = dict(camera)
     if kind == "directions":
         count = len(unit_directions(camera.get("directions")))

@@ -46,6 +46,11 @@ PASS_LIMIT = 2 ** 16
 #: pixels the horizon crosses, and about the same for volpathmis. (``ldsampler`` is not used: its
 #: 1D dimensions share one scramble, so they are not independent.)
 SAMPLER = "multijitter"
+#: Pixel channels with radiance at most this fraction of the median positive radiance are
+#: left out of the error estimate (their relative error is meaningless, e.g. a black ground).
+NEGLIGIBLE = 1e-3
+#: The percentile of the per-pixel-channel relative standard error that must reach the target.
+PERCENTILE = 95.0
 
 
 @dataclass(frozen=True)
@@ -152,6 +157,35 @@ def pass_seed(seed: int, index: int) -> int:
     return seed * 0x10000 + index
 
 
+def relative_error(radiance: np.ndarray, stderr: np.ndarray) -> float:
+    """The ``PERCENTILE``th percentile of stderr/radiance over the pixel channels whose
+    radiance exceeds ``NEGLIGIBLE`` × the median positive radiance (0 for a black image)."""
+    positive = radiance[radiance > 0]
+    if positive.size == 0:
+        return 0.0
+    mask = radiance > NEGLIGIBLE * np.median(positive)
+    return float(np.percentile(stderr[mask] / radiance[mask], PERCENTILE))
+
+
+def render_record(integrator: str, max_depth: int, seed: int, aovs: bool, passes: list[int], seconds: float,
+                  wall_seconds: float, relative_error_p95: float, target_error: float | None = None) -> dict[str, Any]:
+    """The record of a render (the ``render`` of a reference's header), whichever route made it
+    (``render_case``, ``scenes.job.render_job``, ``combined``): its settings, ``passes`` (the spp of
+    each) and their sum ``spp``, the ``seconds`` of rendering and the ``wall_seconds`` of the whole
+    render (s), the ``relative_error_p95`` of the estimate (``relative_error``), the ``target_error``
+    it was rendered to (None: a fixed spp) and the versions of the software."""
+    import drjit as dr
+    import mitsuba as mi
+
+    from skyref import __version__
+
+    return {"integrator": integrator, "spp": sum(passes), "passes": list(passes), "seed": seed,
+            "max_depth": max_depth, "aovs": aovs, "seconds": seconds, "wall_seconds": wall_seconds,
+            "relative_error_p95": relative_error_p95, "target_error": target_error,
+            "versions": {"skyref": __version__, "mitsuba": mi.__version__, "drjit": dr.__version__},
+            "ground": "float64-built triangle mesh in the observer frame (scenes.ground)"}
+
+
 def merge_passes(spp: list[int], radiance: list[np.ndarray], xyz: list[np.ndarray] | None = None
                  ) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
     """(mean, stderr, xyz mean or None) of passes of ``spp[i]`` samples: the sample-weighted
@@ -241,11 +275,8 @@ def render_case(case: Case, spp: int, integrator: str = DEFAULT_INTEGRATOR, max_
     """Render a sky Case (``integrator`` of ``scenes.sky.INTEGRATORS``); ``progress(done, total)`` after each pass.
     ``first_pass`` numbers the passes of a render that extends an earlier one with the same seed;
     ``device`` "cuda" renders on a GPU (``plugins.use_mode``); ``aovs`` asks the fast integrator for
-    its AOVs (``Rendered.aovs``); ``deterministic`` False renders on every Dr.Jit thread (``single_thread``)."""
-    import drjit as dr
-    import mitsuba as mi
-
-    from skyref import __version__
+    its AOVs (``Rendered.aovs``); ``deterministic`` False renders on every Dr.Jit thread (``single_thread``).
+    The record's ``seconds`` and ``wall_seconds`` are both the wall time of the scene build and the passes."""
     from skyref.plugins import use_mode
     from skyref.scenes.sky import integrator_dict, sky_scene
 
@@ -264,10 +295,8 @@ def render_case(case: Case, spp: int, integrator: str = DEFAULT_INTEGRATOR, max_
     mean, stderr, xyz = merge_passes(plan, [p[0] for p in passes],
                                      None if case.mode == "rgb" else [p[1] for p in passes])
     layers = merge_aovs(plan, [p[2] for p in passes])
-    record = {"integrator": integrator, "spp": sum(plan), "passes": plan, "aovs": aovs, "seed": seed, "max_depth": max_depth,
-              "seconds": time.perf_counter() - start,
-              "versions": {"skyref": __version__, "mitsuba": mi.__version__, "drjit": dr.__version__},
-              "ground": "float64-built triangle mesh in the observer frame (scenes.ground)"}
+    seconds = time.perf_counter() - start
+    record = render_record(integrator, max_depth, seed, aovs, plan, seconds, seconds, relative_error(mean, stderr))
     return Rendered(mean, stderr, xyz, record, layers)
 
 
@@ -304,14 +333,24 @@ def write_rendered(path, case: Case, rendered: Rendered) -> None:
 
 def combined(first: Rendered, second: Rendered) -> Rendered:
     """Two independent renders of the same Case as one: the sample-weighted mean, with
-    stderr² = (N₁/N)²σ₁² + (N₂/N)²σ₂², passes and seconds added up."""
+    stderr² = (N₁/N)²σ₁² + (N₂/N)²σ₂²; in the record (``render_record``'s keys) passes, seconds
+    and wall seconds added up, the relative error that of the combined estimate, no target error."""
     n1, n2 = first.record["spp"], second.record["spp"]
     w1, w2 = n1 / (n1 + n2), n2 / (n1 + n2)
+    radiance = w1 * first.radiance + w2 * second.radiance
+    stderr = np.sqrt((w1 * first.stderr) ** 2 + (w2 * second.stderr) ** 2)
     xyz = None if first.xyz is None else w1 * first.xyz + w2 * second.xyz
     record = dict(first.record, spp=n1 + n2, passes=first.record["passes"] + second.record["passes"],
-                  seconds=first.record["seconds"] + second.record["seconds"])
+                  seconds=first.record["seconds"] + second.record["seconds"],
+                  wall_seconds=_wall_seconds(first.record) + _wall_seconds(second.record),
+                  relative_error_p95=relative_error(radiance, stderr), target_error=None)
     aovs = {name: (w1 * mean + w2 * second.aovs[name][0],
-                   np.sqrt((w1 * stderr) ** 2 + (w2 * second.aovs[name][1]) ** 2))
-            for name, (mean, stderr) in first.aovs.items() if name in second.aovs}
-    return Rendered(w1 * first.radiance + w2 * second.radiance,
-                    np.sqrt((w1 * first.stderr) ** 2 + (w2 * second.stderr) ** 2), xyz, record, aovs)
+                   np.sqrt((w1 * error) ** 2 + (w2 * second.aovs[name][1]) ** 2))
+            for name, (mean, error) in first.aovs.items() if name in second.aovs}
+    return Rendered(radiance, stderr, xyz, record, aovs)
+
+
+def _wall_seconds(record: dict[str, Any]) -> float:
+    """A record's wall seconds; a reference cached before records had them has its ``seconds``
+    (``render_case``'s wall time)."""
+    return record.get("wall_seconds", record["seconds"])

@@ -48,31 +48,28 @@ def _models(args: argparse.Namespace) -> int:
     return 0
 
 
-def _named_models(names: list[str] | None) -> list:
-    """The models ``--model`` names, or every built-in model: each checked (``base.check_model``),
-    each once and no two of one name (InputError otherwise), before any work."""
+def _named_models(names: list[str] | None, builtin: bool = True) -> list:
+    """The models ``--model`` names, or (unless ``builtin`` is False: ``--no-builtin``) every
+    built-in model: each checked (``base.check_model``), each once and no two of one name
+    (InputError otherwise), before any work."""
     from skyref.atmosphere.models import BUILT_IN, get_model, unique_models
 
-    return unique_models([get_model(name) for name in names or BUILT_IN])
+    return unique_models([get_model(name) for name in names or (BUILT_IN if builtin else [])])
 
 
-def _models_with(capability: str, names: list[str] | None) -> list:
-    """The named models, or every built-in model, that have ``capability``."""
-    return [m for m in _named_models(names) if capability in m.capabilities]
+def _image_models(names: list[str] | None, builtin: bool = True) -> list:
+    """The named models, or every built-in model, that draw skies or aerial perspective (the
+    image Cases: a model without what a Case needs is "not covered" there, with the reason)."""
+    from skyref.atmosphere.models.base import AERIAL, SKY
+
+    return [m for m in _named_models(names, builtin) if m.capabilities & {SKY, AERIAL}]
 
 
-def _sky_models(names: list[str] | None) -> list:
-    """The named models, or every built-in model, that draw skies."""
-    from skyref.atmosphere.models.base import SKY
-
-    return _models_with(SKY, names)
-
-
-def _sun_models(names: list[str] | None) -> list:
+def _sun_models(names: list[str] | None, builtin: bool = True) -> list:
     """The named models, or every built-in model, that give the sun's transmittance (the sunlight Cases)."""
     from skyref.atmosphere.models.base import SUN
 
-    return _models_with(SUN, names)
+    return [m for m in _named_models(names, builtin) if SUN in m.capabilities]
 
 
 def _baseline(path: str | None) -> dict | None:
@@ -113,8 +110,6 @@ def _cluster(address: str | None) -> Iterator:
 
 
 def _score(args: argparse.Namespace) -> int:
-    from pathlib import Path
-
     from skyref.scenes.case import Case
     from skyref.scenes.reference import read_reference
     from skyref.validate.evaluate import case_result
@@ -122,10 +117,14 @@ def _score(args: argparse.Namespace) -> int:
     from skyref.validate.report import write_report
     from skyref.files import output_file, write_json
 
-    models = _sky_models(args.model)
+    models = _image_models(args.model)
+    if not models:
+        raise InputError("--model", ", ".join(args.model), "gives the sun's transmittance only: `skyref score` "
+                                                         "scores images (`skyref suite` scores sun models)")
     baseline = _baseline(args.baseline)
     if args.json:
         output_file("--json", args.json)
+    report = _output_folder(args.report, "--report") if args.report else None
     reference = read_reference(args.reference)
     case = Case.from_dict(reference.case)
     result = case_result(Path(args.reference).stem, case, reference, models)
@@ -133,17 +132,14 @@ def _score(args: argparse.Namespace) -> int:
     print(format_leaderboards([result]))
     if args.json:
         write_json(Path(args.json), scores)
-    if args.report:
-        Path(args.report).mkdir(parents=True, exist_ok=True)
-        print(f"report: {write_report(Path(args.report) / 'report.html', [result])}")
+    if report:
+        print(f"report: {write_report(report / 'report.html', [result], models=models)}")
     return _verdict(scores, baseline, args.baseline)
 
 
 def _validation_document(path: str | None, out: str) -> dict | None:
     """The ``validation.json`` for the report: ``--validation FILE`` if given, else ``OUT/validation.json``
     if there is one, else None; read before anything runs (InputError if unreadable)."""
-    from pathlib import Path
-
     from skyref.validate.checks import read_validation
 
     if path is None and not (Path(out) / "validation.json").is_file():
@@ -152,9 +148,8 @@ def _validation_document(path: str | None, out: str) -> dict | None:
 
 
 def _run_suite(cases: list, out: str, models: list, images: str | None, quiet: bool, scheduler: str | None = None,
-               sun_models: list | None = None, validation: str | None = None, all_threads: bool = False) -> dict:
-    from pathlib import Path
-
+               sun_models: list | None = None, validation: str | None = None, all_threads: bool = False,
+               engine_name: str | None = None) -> dict:
     import time
 
     from skyref.validate.leaderboard import format_leaderboards
@@ -173,19 +168,18 @@ def _run_suite(cases: list, out: str, models: list, images: str | None, quiet: b
         done[1] = now
 
     if images:
-        from skyref.validate.suite import check_engine_folder
+        from skyref.validate.suite import check_engine_folder, checked_engine_name
 
-        _check_engine_name(Path(images), models + (sun_models or []))
+        engine_name = checked_engine_name(Path(images), engine_name, models + (sun_models or []))
         check_engine_folder(images, [c.case_id for c in cases])
     if not quiet:
         print(plan_line(cases, out), flush=True)
     done[1] = time.perf_counter()
-    with _cluster(scheduler) as client, _resumable(lambda: _kept_references(Path(out) / "references"),
-                                                   "rerun the same command to resume: the kept references are reused"):
+    with _cluster(scheduler) as client, _resumable(lambda: _kept_references(Path(out) / "references"), RESUME_SUITE):
         try:
             results = run_suite(cases, out, models, Path(images) if images else None, progress, client, sun_models,
                                 document, deterministic=not all_threads,
-                                pass_progress=bars.update if bars.on else None)
+                                pass_progress=bars.update if bars.on else None, engine_name=engine_name)
         finally:
             bars.close()
     print(format_leaderboards(results))
@@ -217,15 +211,6 @@ class _PassBars:
             self.bar = None
 
 
-def _check_engine_name(folder: Path, models: list) -> None:
-    """InputError if the engine's images (scored as a model named after their folder) would take the
-    name of a model scored with them."""
-    name = folder.name or "engine"
-    if name in {model.name for model in models}:
-        raise InputError("--model-images", str(folder), f"is scored as a model named {name!r}, the name of a "
-                         "model scored with it: rename the folder")
-
-
 @contextmanager
 def _resumable(kept: Callable[[], str], resume: str) -> Iterator[None]:
     """Turn an interruption (Ctrl-C: ``skyref.errors.interruption``) of the block into
@@ -240,7 +225,9 @@ def _resumable(kept: Callable[[], str], resume: str) -> Iterator[None]:
 
 def _kept_passes(job_dir: Path) -> str:
     """What an interrupted render kept: the finished passes in its job folder (``scenes.job``)."""
-    passes = sorted(int(p.stem.split("_")[1]) for p in job_dir.glob("pass_*.npz")) if job_dir.is_dir() else []
+    from skyref.scenes.job import finished_passes
+
+    passes = finished_passes(job_dir)
     if not passes:
         return f"no finished pass was kept (job folder {job_dir})"
     span = f"pass {passes[0]}" if len(passes) == 1 else f"passes {passes[0]} to {passes[-1]}"
@@ -249,25 +236,39 @@ def _kept_passes(job_dir: Path) -> str:
 
 def _kept_references(folder: Path) -> str:
     """What an interrupted suite or experiment kept: the finished references in its cache folder
-    (the Case being rendered is lost)."""
+    and the finished passes of the one in progress (``validate.cache.kept_passes``)."""
+    from skyref.validate.cache import kept_passes
+
     count = len(list(folder.glob("*.exr"))) if folder.is_dir() else 0
-    return f"{count} finished reference{'s' * (count != 1)} kept in {folder}"
+    passes = kept_passes(folder)
+    return f"{count} finished reference{'s' * (count != 1)} kept in {folder}" + (f", and {passes}" if passes else "")
+
+
+#: How to go on after an interrupted suite or experiment.
+RESUME_SUITE = "rerun the same command to resume: the kept references and passes are reused"
 
 
 def _suite(args: argparse.Namespace) -> int:
+    from skyref.scenes.gbuffer import GBUFFER_SUFFIX
     from skyref.scenes.suite import quick_suite, standard_suite
     from skyref.validate.suite import export_cases
 
     cases = quick_suite() if args.quick else standard_suite()
     if args.export_cases:
         paths = export_cases(cases, args.export_cases)
-        print(f"{len(paths)} Cases written to {args.export_cases}")
+        print(f"{len(paths)} Cases written to {args.export_cases} (<case id>.json and <case id>{GBUFFER_SUFFIX})")
         return 0
     if not args.out:
         raise InputError("--out", None, "needed to run the suite (or use --export-cases DIR)")
+    if args.engine_name is not None and not args.model_images:
+        raise InputError("--engine-name", args.engine_name, "names the --model-images engine: give --model-images DIR")
+    builtin = not args.no_builtin
+    if not builtin and not args.model and not args.model_images:
+        raise InputError("--no-builtin", None, "leaves nothing to score: give --model-images DIR or --model NAME")
     baseline = _baseline(args.baseline)
-    scores = _run_suite(cases, args.out, _sky_models(args.model), args.model_images, args.quiet, args.scheduler,
-                        _sun_models(args.model), args.validation, args.all_threads)
+    scores = _run_suite(cases, args.out, _image_models(args.model, builtin), args.model_images, args.quiet,
+                        args.scheduler, _sun_models(args.model, builtin), args.validation, args.all_threads,
+                        args.engine_name)
     return _verdict(scores, baseline, args.baseline)
 
 
@@ -276,26 +277,22 @@ def _demo(args: argparse.Namespace) -> int:
 
     print("skyref demo: the quick suite (references rendered once, then cached in "
           f"{args.out}/references)")
-    _run_suite(quick_suite(), args.out, _sky_models(None), None, args.quiet, sun_models=_sun_models(None),
+    _run_suite(quick_suite(), args.out, _image_models(None), None, args.quiet, sun_models=_sun_models(None),
                validation=args.validation, all_threads=args.all_threads)
     return 0
 
 
-def _output_folder(value: str):
-    """The ``--output`` folder ``value`` as a Path, created if missing (InputError if it is a file)."""
-    from pathlib import Path
-
+def _output_folder(value: str, option: str = "--output"):
+    """The ``option`` folder ``value`` as a Path, created if missing (InputError if it is a file)."""
     output = Path(value)
     if output.exists() and not output.is_dir():
-        raise InputError("--output", value, "is not a folder")
+        raise InputError(option, value, "is not a folder")
     output.mkdir(parents=True, exist_ok=True)
     return output
 
 
 def _validate(args: argparse.Namespace) -> int:
     """Run the self-validation checks: one line each, ``validation.json``, exit 1 if any fails."""
-    from pathlib import Path
-
     from skyref.files import output_file
     from skyref.validate.checks import run_checks, write_validation
 
@@ -320,8 +317,7 @@ def _experiment(args: argparse.Namespace) -> int:
 
     output = _output_folder(args.output)
     print(f"skyref experiment {args.name} ({'quick' if args.quick else 'full'})", flush=True)
-    with _resumable(lambda: _kept_references(output / "references"),
-                    "rerun the same command to resume: the kept references are reused"):
+    with _resumable(lambda: _kept_references(output / "references"), RESUME_SUITE):
         result, path = run_experiment(args.name, output, args.quick, lambda line: print(line, flush=True),
                                       deterministic=not args.all_threads)
     for finding in result.findings:
@@ -333,8 +329,6 @@ def _experiment(args: argparse.Namespace) -> int:
 
 def _render(args: argparse.Namespace) -> int:
     import math
-    from pathlib import Path
-
     from skyref.atmosphere.presets import load_atmosphere
     from skyref.errors import in_range, non_negative
     from skyref.files import output_file
@@ -498,7 +492,8 @@ def parser() -> argparse.ArgumentParser:
     score = commands.add_parser("score", help="score models against one reference EXR")
     score.add_argument("--reference", required=True, metavar="FILE.exr")
     score.add_argument("--model", action="append", metavar="NAME",
-                       help="a model name or package.module:attribute (repeatable; default: every sky model)")
+                       help="a model name, package.module:attribute or path/to/file.py:attribute (repeatable; "
+                            "default: every built-in model that draws images)")
     score.add_argument("--json", metavar="OUT.json", help="write the scores JSON")
     score.add_argument("--report", metavar="DIR", help="write DIR/report.html")
     score.add_argument("--baseline", metavar="OLD.json", help="exit 1 if any metric got worse than in OLD.json")
@@ -508,9 +503,14 @@ def parser() -> argparse.ArgumentParser:
     suite.add_argument("--quick", action="store_true", help="the quick subset (minutes)")
     suite.add_argument("--out", metavar="DIR", help="references cache, scores.json and report.html")
     suite.add_argument("--model", action="append", metavar="NAME",
-                       help="models to score (default: all sky models, and all sun models on the sunlight Cases)")
+                       help="a model to score: a name, package.module:attribute or path/to/file.py:attribute "
+                            "(repeatable; default: every built-in model, the sun models on the sunlight Cases)")
     suite.add_argument("--model-images", metavar="DIR",
                        help="also score an engine's images DIR/<case id>.exr (R, G, B) as a model")
+    suite.add_argument("--engine-name", metavar="NAME",
+                       help="the --model-images engine's name in the scores and report (default: DIR's name)")
+    suite.add_argument("--no-builtin", action="store_true",
+                       help="score no built-in model unless --model names it (e.g. the engine alone)")
     suite.add_argument("--export-cases", metavar="DIR", help="write the Cases as DIR/<case id>.json and stop")
     suite.add_argument("--baseline", metavar="OLD.json", help="exit 1 if any metric got worse than in OLD.json")
     suite.add_argument("--scheduler", metavar="ADDRESS",

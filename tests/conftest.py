@@ -43,16 +43,46 @@ def _nothing_renders(*args, **kwargs):
     raise AssertionError("rendered despite a bad input")
 
 
+def _forbid_renders(patch: pytest.MonkeyPatch) -> None:
+    """Any reference render (the cache's, through a job folder or whole, or a pass) fails the test."""
+    import skyref.scenes.job as job_module
+    import skyref.validate.cache as cache_module
+
+    patch.setattr(job_module, "render_pass", _nothing_renders)
+    patch.setattr(cache_module, "render_case", _nothing_renders)
+    patch.setattr(cache_module, "render_job", _nothing_renders)
+
+
+@pytest.fixture(scope="session")
+def forbid_renders():
+    """``forbid_renders(monkeypatch)``: from then on any reference render fails the test (for
+    module-scoped fixtures, which cannot take ``no_render``)."""
+    return _forbid_renders
+
+
 @pytest.fixture
 def no_render(monkeypatch):
     """Rendering or running a suite fails the test; the value is the failing function, for
     replacing others."""
     import skyref.scenes.job as job_module
-    import skyref.validate.cache as cache_module
     import skyref.validate.suite as runner_module
 
+    _forbid_renders(monkeypatch)
     monkeypatch.setattr(job_module, "render_job", _nothing_renders)
-    monkeypatch.setattr(job_module, "render_pass", _nothing_renders)
-    monkeypatch.setattr(cache_module, "render_case", _nothing_renders)
     monkeypatch.setattr(runner_module, "run_suite", _nothing_renders)
     return _nothing_renders
+
+
+def _write_engine_exr(path, image: np.ndarray) -> None:
+    """What an engine writes: a plain float32 R, G, B EXR."""
+    import OpenEXR
+
+    image = np.asarray(image, dtype=np.float32)
+    channels = {c: np.ascontiguousarray(image[..., i]) for i, c in enumerate("RGB")}
+    OpenEXR.File({"compression": OpenEXR.ZIP_COMPRESSION, "type": OpenEXR.scanlineimage}, channels).write(str(path))
+
+
+@pytest.fixture(scope="session")
+def write_engine_exr():
+    """``write_engine_exr(path, image)``: write an (H, W, 3) image as an engine would (float32 R, G, B)."""
+    return _write_engine_exr

@@ -17,7 +17,6 @@ import pytest
 
 import skyref.atmosphere.models as models_module
 import skyref.scenes.job as job_module
-import skyref.validate.cache as cache_module
 import skyref.validate.suite as runner_module
 from skyref.atmosphere.models import get_model, register
 from skyref.atmosphere.models.base import checked_output
@@ -163,14 +162,79 @@ def test_register_refuses_a_built_in_name_another_models_name_and_a_non_model():
 @pytest.mark.parametrize("argv, needle", [
     (["--model", f"{STUBS}:TYPO"], "'Sky'"),
     (["--model", "fog-exp", "--model", f"{STUBS}:FAKE_FOG"], "two different models"),
-    (["--model", "fog-exp", "--model-images", "IMAGES/fog-exp"], "rename the folder"),
+    (["--model", "fog-exp", "--model-images", "IMAGES/fog-exp"], "rename the folder or give --engine-name"),
+    (["--model", "fog-exp", "--model-images", "IMAGES", "--engine-name", "fog-exp"], "choose another"),
+    (["--model-images", "IMAGES", "--engine-name", " "], "must not be empty"),
+    (["--engine-name", "mine"], "give --model-images DIR"),
+    (["--no-builtin"], "leaves nothing to score"),
 ])
-def test_suite_checks_the_models_before_rendering_anything(tmp_path, one_line_error, monkeypatch, argv, needle):
-    monkeypatch.setattr(cache_module, "render_case", None)  # nothing may be rendered
+def test_suite_checks_the_models_before_rendering_anything(tmp_path, one_line_error, no_render, argv, needle):
     argv = [arg.replace("IMAGES", str(tmp_path)) for arg in argv]
     assert main(["suite", "--quick", "--out", str(tmp_path / "out"), *argv]) == 2
     assert needle in one_line_error()
     assert not (tmp_path / "out").exists()
+
+
+def test_a_faulty_sun_model_stops_the_suite_before_any_render(tmp_path, one_line_error, monkeypatch, forbid_renders):
+    """The direct-sun scores need no reference, so they are made first: a sun model's fault costs no render."""
+    forbid_renders(monkeypatch)
+    sys.modules[STUBS].BROKEN_SUN = SunStub(lambda n: 1 / 0)
+    assert main(["suite", "--quick", "--quiet", "--out", str(tmp_path / "out"), "--model", f"{STUBS}:BROKEN_SUN"]) == 3
+    assert "model sun-stub on Case sunlight" in one_line_error()
+    assert not list((tmp_path / "out").glob("references/*.exr"))
+
+
+def test_an_aerial_only_model_is_scored_not_dropped(reference, capsys):
+    """A model named with --model that draws no sky is kept: not covered on a sky Case, with the reason."""
+    sys.modules[STUBS].AERIAL_ONLY = AerialStub(lambda n: (np.ones((n, 3)), np.zeros((n, 3))))
+    assert score(reference, "AERIAL_ONLY") == 0
+    assert "aerial-stub" in capsys.readouterr().out
+
+
+def test_a_sun_only_model_cannot_be_scored_on_an_image(reference, one_line_error):
+    sys.modules[STUBS].SUN_ONLY = SunStub(lambda n: np.ones(n))
+    assert score(reference, "SUN_ONLY") == 2
+    assert "gives the sun's transmittance only" in one_line_error()
+
+
+MODEL_FILE = """
+import numpy as np
+
+
+class Grey:
+    name, description, capabilities = "file-grey", "a grey sky from a file", frozenset({"sky"})
+
+    def sky_radiance(self, case, directions):
+        return np.full((len(directions), 3), 0.1)
+
+
+MODEL = Grey()
+"""
+
+
+def test_a_model_named_by_its_python_file_is_scored(reference, tmp_path, capsys, monkeypatch):
+    (tmp_path / "mine").mkdir()
+    (tmp_path / "mine" / "grey.py").write_text(MODEL_FILE)
+    monkeypatch.chdir(tmp_path)
+    assert main(["score", "--reference", str(reference), "--model", "mine/grey.py:MODEL"]) == 0
+    assert "file-grey" in capsys.readouterr().out
+    assert get_model(f"{tmp_path}/mine/grey.py:MODEL") is get_model("mine/grey.py:MODEL")  # one module per file
+
+
+@pytest.mark.parametrize("content, spec, needle", [
+    (MODEL_FILE, "missing.py:MODEL", "no such Python file missing.py"),
+    (MODEL_FILE, "grey.py:NOPE", "cannot be imported"),
+    (MODEL_FILE, "grey.py", "names a file, not the model in it: give grey.py:ATTRIBUTE"),
+    (MODEL_FILE, ":MODEL", "must be package.module:attribute or path/to/file.py:attribute"),
+    ("raise ValueError('bad config')", "grey.py:MODEL", "its module raised ValueError on import: bad config"),
+    ("MODEL = 3", "grey.py:MODEL", "not a model"),
+])
+def test_a_bad_model_file_exits_2_with_one_line(reference, tmp_path, one_line_error, monkeypatch, content, spec,
+                                                needle):
+    (tmp_path / "grey.py").write_text(content)
+    monkeypatch.chdir(tmp_path)
+    assert main(["score", "--reference", str(reference), "--model", spec]) == 2
+    assert needle in one_line_error()
 
 
 # --- faults on the other calls: aerial terms, the sun, spectral radiance ----------------------
@@ -282,7 +346,34 @@ def test_an_interrupted_suite_exits_130_saying_which_references_it_kept(tmp_path
     out = tmp_path / "out"
     assert main(["suite", "--quick", "--out", str(out), "--model", "fog-exp"]) == 130
     assert one_line_error() == (f"skyref: interrupted; 0 finished references kept in {out / 'references'}; "
-                                      "rerun the same command to resume: the kept references are reused\n")
+                                      "rerun the same command to resume: the kept references and passes are reused\n")
+
+
+def test_an_interrupted_suite_keeps_the_passes_of_the_case_in_progress_and_resumes(tmp_path, one_line_error,
+                                                                                   monkeypatch):
+    import skyref.scenes.suite as suite_module
+    from skyref.scenes.suite import suite_case
+
+    case = suite_case("earth-bruneton", None, 20.0, 2.0, "latlong", "rgb", 8, 256)  # 4 passes of 64 spp
+    monkeypatch.setattr(suite_module, "quick_suite", lambda: [case])
+    render_pass, calls = job_module.render_pass, []
+
+    def interrupted_pass(job):
+        calls.append(job.index)
+        if len(calls) == 3:
+            raise KeyboardInterrupt
+        return render_pass(job)
+
+    monkeypatch.setattr(job_module, "render_pass", interrupted_pass)
+    out = tmp_path / "out"
+    argv = ["suite", "--quick", "--quiet", "--out", str(out), "--model", "fog-exp"]
+    assert main(argv) == 130
+    job_dir = next((out / "references").glob("*.job"))
+    assert one_line_error() == (f"skyref: interrupted; 0 finished references kept in {out / 'references'}, and 2 "
+                                f"finished passes of the reference in progress kept in {job_dir}; rerun the same "
+                                "command to resume: the kept references and passes are reused\n")
+    assert main(argv) == 0
+    assert calls == [0, 1, 2, 2, 3] and not job_dir.exists()  # passes 0 and 1 were not rendered again
 
 
 def test_an_interrupted_score_kept_nothing(reference, one_line_error, monkeypatch):

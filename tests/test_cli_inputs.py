@@ -57,6 +57,10 @@ def test_a_bad_camera_or_size_is_one_line_before_any_render(change, message, no_
     ({"projection": "mercator", "width": 8, "height": 4}, "projection = 'mercator': must be one of"),
     ({"projection": "directions"}, "directions = None: must be a non-empty list"),
     ({"projection": "directions", "directions": [[0, 0, 1]], "width": 2}, "width = 2: must be 1 for 1 directions"),
+    ({"projection": "perspective", "width": 8, "height": 4, "fov": 30}, "camera.fov = 30: unknown key (did you mean "
+                                                                         "fov_deg?)"),
+    ({"projection": "latlong", "width": 8, "height": 4, "fov_deg": 30}, "camera.fov_deg = 30: unknown key (valid keys: "
+                                                                         "height, projection, width)"),
 ])
 def test_a_case_checks_its_camera(camera, message):
     with pytest.raises(InputError) as error:
@@ -192,6 +196,6 @@ def test_a_nan_engine_pixel_names_the_file_row_and_column(tmp_path):
     result = SimpleNamespace(case_id="sky-1", case=SimpleNamespace(mode="rgb"), valid=np.ones((4, 8), bool),
                              reference=SimpleNamespace(radiance=np.full((4, 8, 3), 0.1)))
     with pytest.raises(InputError) as error:
-        runner_module._EngineImages(tmp_path).result(result)
+        runner_module._EngineImages(tmp_path, "engine").result(result)
     assert str(error.value) == (f"model image = '{path}': NaN or inf on valid pixel (row 2, column 5); 1 valid "
                                 "pixels are not finite; the first is [0.10000000149011612, nan, 0.10000000149011612]")

@@ -12,7 +12,6 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-import skyref.validate.cache as cache_module
 from skyref.cli import main
 from skyref.scenes.reference import read_reference
 from skyref.scenes.suite import quick_suite, suite_case
@@ -82,6 +81,12 @@ def test_an_unknown_model_exits_2_with_one_line(reference, one_line_error, model
     assert model in one_line_error()
 
 
+def test_a_report_folder_that_is_a_file_exits_2_before_scoring(reference, tmp_path, one_line_error):
+    (tmp_path / "taken").write_text("a file")
+    assert main(["score", "--reference", str(reference), "--model", "fog-exp", "--report", str(tmp_path / "taken")]) == 2
+    assert "--report" in one_line_error()
+
+
 def test_a_json_path_in_a_missing_folder_exits_2(reference, tmp_path, one_line_error):
     target = tmp_path / "no" / "such" / "OUT.json"
     assert main(["score", "--reference", str(reference), "--model", "fog-exp", "--json", str(target)]) == 2
@@ -95,14 +100,13 @@ def test_score_requires_a_reference(one_line_error):
     assert "--reference" in one_line_error()
 
 
-def test_suite_export_cases_works_without_out(tmp_path, capsys, monkeypatch):
-    monkeypatch.setattr(cache_module, "render_case", None)  # exporting renders nothing
+def test_suite_export_cases_works_without_out(tmp_path, capsys, no_render):
     folder = tmp_path / "cases"
     assert main(["suite", "--quick", "--export-cases", str(folder)]) == 0
-    expected = sorted(f"{c.case_id}.json" for c in quick_suite())
-    assert sorted(p.name for p in folder.iterdir()) == expected
-    assert f"{len(expected)} Cases written" in capsys.readouterr().out
-    for path in folder.iterdir():
+    ids = [c.case_id for c in quick_suite()]
+    assert sorted(p.name for p in folder.iterdir()) == sorted(f"{i}{end}" for i in ids for end in (".json", ".gbuffer.exr"))
+    assert f"{len(ids)} Cases written to {folder} (<case id>.json and <case id>.gbuffer.exr)" in capsys.readouterr().out
+    for path in folder.glob("*.json"):
         data = strict_json(path.read_text())
         assert data["id"] == path.stem
         assert set(data) >= {"camera", "sun", "observer", "atmosphere", "mode"}
@@ -175,3 +179,23 @@ def test_suite_off_a_terminal_keeps_the_per_case_lines_but_no_bar(small_suite, t
     assert main(["suite", "--quick", "--out", str(tmp_path / "out"), "--model", "fog-exp"]) == 0
     captured = capsys.readouterr()
     assert "[2/2]" in captured.out and "passes" not in captured.err
+
+
+def test_suite_scores_an_engine_alone_under_its_engine_name(small_suite, tmp_path, capsys, write_engine_exr):
+    """``--no-builtin --model-images DIR --engine-name NAME``: the engine is the only model, named NAME
+    whatever its folder is called (so that renaming the folder keeps its baseline entries)."""
+    small_suite[:] = small_suite[:1]
+    case = small_suite[0]
+    out, baseline = tmp_path / "out", tmp_path / "baseline.json"
+    for folder in ("images-v1", "images-v2"):
+        (tmp_path / folder).mkdir()
+        shape = (case.case.camera["height"], case.case.camera["width"], 3)
+        write_engine_exr(tmp_path / folder / f"{case.case_id}.exr", np.full(shape, 0.05))
+        extra = ["--baseline", str(baseline)] if baseline.exists() else []
+        assert main(["suite", "--quick", "--quiet", "--out", str(out), "--no-builtin", "--model-images",
+                     str(tmp_path / folder), "--engine-name", "my-engine", *extra]) == 0
+        scores = json.loads((out / "scores.json").read_text())
+        assert list(scores["cases"][0]["models"]) == ["my-engine"]
+        assert [m["name"] for m in scores["leaderboard"]["models"]] == ["my-engine"]
+        baseline.write_text(json.dumps(scores))
+    assert "0 regression(s)" in capsys.readouterr().out

@@ -46,7 +46,7 @@ from typing import Any
 
 import numpy as np
 
-from skyref.atmosphere.models.base import AERIAL, SKY, NotCovered, checked_output, model_call
+from skyref.atmosphere.models.base import AERIAL, SKY, NotCovered, checked_output, lacking, model_call
 from skyref.errors import InputError, ModelError
 from skyref.scenes.aerial import LADDER_ALBEDOS, LADDER_DISTANCES, ladder_panels, panel_index
 from skyref.scenes.projection import pixel_directions
@@ -115,9 +115,8 @@ def scored(result: CaseResult, image: np.ndarray, reference: tuple[np.ndarray, n
 def aerial_model_result(model: Any, result: CaseResult) -> ModelResult:
     """Score one model on an aerial Case: its final image, transmittance and in-scattering (module
     docstring); not covered, with the reason, without the AERIAL capability or where it says so."""
-    if AERIAL not in model.capabilities:
-        return ModelResult(model.name, None, not_covered="no aerial perspective (capabilities: "
-                                                         f"{', '.join(sorted(model.capabilities))})")
+    if lacking(model, AERIAL):
+        return ModelResult(model.name, None, not_covered=lacking(model, AERIAL))
     reference, buffers = result.reference, result.aerial
     surfaces = surface_pixels(result)
     start = time.perf_counter()

@@ -8,10 +8,16 @@ independent render (its passes numbered after the ones already done, so no seed 
 extensions combine too; a sky Case has them when asked for (``aovs``, then part of the key).
 Writes are atomic and each key is locked while it is rendered (``fcntl.flock``), so an
 interrupted run leaves no half file and two concurrent runs render a reference once.
+
+A reference rendered here is rendered pass by pass in a job folder beside its file,
+``<key>.job`` (``scenes.job.render_job``), removed once the reference is written: an interrupted
+run keeps the finished passes there, and the next request picks them up (bitwise the result of
+an uninterrupted render). References rendered on a cluster (``render_missing``) come back whole.
 """
 
 import hashlib
 import json
+import shutil
 from collections.abc import Callable, Mapping
 from pathlib import Path
 
@@ -19,6 +25,7 @@ import numpy as np
 
 from skyref.scenes.case import Case
 from skyref.files import locked
+from skyref.scenes.job import JobConflict, finished_passes, render_job
 from skyref.scenes.reference import Reference, read_reference
 from skyref.scenes.render import DEFAULT_INTEGRATOR, MIN_PASSES, Rendered, combined, render_case, write_rendered
 
@@ -53,20 +60,51 @@ def rendered_from(reference: Reference) -> Rendered:
                     dict(reference.render), channel_aovs(channels))
 
 
-def render_completion(case: Case, spp: int, integrator: str, max_depth: int, seed: int, first_pass: int,
-                      progress: Callable[[int, int], None] | None = None, aovs: bool = False,
-                      deterministic: bool = True) -> Rendered:
-    """``spp`` more samples of ``case`` from pass ``first_pass`` on, with the integrator's AOVs for an
-    aerial Case (its scoring needs them: ``validate.aerial``) or when ``aovs`` is asked for;
-    ``deterministic`` False renders on every Dr.Jit thread (``scenes.render.single_thread``)."""
-    return render_case(case, spp, integrator, max_depth, seed, progress=progress, first_pass=first_pass,
-                       aovs=aovs or case.scene is not None, deterministic=deterministic)
+def with_aovs(case: Case, aovs: bool = False) -> bool:
+    """Whether the reference of ``case`` is rendered with the integrator's AOVs: always for an aerial
+    Case (its scoring needs them: ``validate.aerial``), for a sky Case when ``aovs`` is asked for."""
+    return aovs or case.scene is not None
 
 
 def render_missing(case: dict, spp: int, integrator: str, max_depth: int, seed: int, first_pass: int) -> Rendered:
-    """The render that completes a cached reference (``ReferenceCache.missing``), from plain data:
-    what a ``dask.distributed`` worker runs."""
-    return render_completion(Case.from_dict(case), spp, integrator, max_depth, seed, first_pass)
+    """The render that completes a cached reference (``ReferenceCache.missing``): ``spp`` more
+    samples from pass ``first_pass`` on, from plain data: what a ``dask.distributed`` worker runs."""
+    case = Case.from_dict(case)
+    return render_case(case, spp, integrator, max_depth, seed, first_pass=first_pass, aovs=with_aovs(case))
+
+
+def render_resumable(case: Case, spp: int, integrator: str, max_depth: int, seed: int, first_pass: int,
+                     job_dir: Path, progress: Callable[[int, int], None] | None = None, aovs: bool = False,
+                     deterministic: bool = True) -> Rendered:
+    """What ``render_missing`` renders (bitwise, on one Dr.Jit thread), in the job folder ``job_dir``
+    (``scenes.job.render_job``): an interrupted render keeps its finished passes there and the next
+    call resumes from them; a folder left by another request (another first pass or pass size) is
+    emptied first. ``progress(done, total)`` in passes; ``deterministic`` False renders on every
+    Dr.Jit thread (``scenes.render.single_thread``)."""
+    def render() -> Rendered:
+        return render_job(case, job_dir, integrator, max_depth, seed, spp=spp, first_pass=first_pass,
+                          aovs=with_aovs(case, aovs), deterministic=deterministic,
+                          progress=None if progress is None else lambda state: progress(state.passes, state.planned))
+    try:
+        return render()
+    except JobConflict:
+        shutil.rmtree(job_dir)
+        return render()
+
+
+def kept_passes(folder: str | Path) -> str:
+    """One line on the finished passes kept in a cache folder's job folders (the references in
+    progress when a run was interrupted), e.g. "3 finished passes of the reference in progress
+    kept in FOLDER/KEY.job"; "" when there are none."""
+    folder = Path(folder)
+    counts = {job: len(finished_passes(job)) for job in sorted(folder.glob("*.job"))} if folder.is_dir() else {}
+    counts = {job: count for job, count in counts.items() if count}
+    if not counts:
+        return ""
+    total = sum(counts.values())
+    where = next(iter(counts)) if len(counts) == 1 else f"{len(counts)} job folders in {folder}"
+    return (f"{total} finished pass{'es' * (total != 1)} of the reference{'s' * (len(counts) != 1)} in progress "
+            f"kept in {where}")
 
 
 class ReferenceCache:
@@ -81,6 +119,10 @@ class ReferenceCache:
 
     def path(self, key: str) -> Path:
         return self.folder / f"{key[:24]}.exr"
+
+    def job_folder(self, key: str) -> Path:
+        """The job folder of the reference of ``key`` while it is rendered here (``render_resumable``)."""
+        return self.folder / f"{key[:24]}.job"
 
     def _lock(self, key: str):
         return locked(self.folder / f".{key[:24]}.lock")
@@ -108,9 +150,8 @@ class ReferenceCache:
         """Store ``more`` (from ``render_missing``): the reference, or its extension combined with
         the cached passes. Returns "rendered" or "extended"."""
         key = cache_key(case, integrator, max_depth, seed)
-        path = self.path(key)
         with self._lock(key):
-            return self._store(path, case, more, self._cached(path))
+            return self._store(key, case, more, self._cached(self.path(key)))
 
     def reference(self, case: Case, spp: int, integrator: str = DEFAULT_INTEGRATOR, max_depth: int = -1,
                   seed: int = 0, progress: Callable[[int, int], None] | None = None,
@@ -125,15 +166,14 @@ class ReferenceCache:
             if todo is None:
                 return cached, "cached"
             first_pass, more_spp = todo
-            more = render_completion(case, more_spp, integrator, max_depth, seed, first_pass, progress, aovs,
-                                     self.deterministic)
-            what = self._store(path, case, more, cached)
+            more = render_resumable(case, more_spp, integrator, max_depth, seed, first_pass, self.job_folder(key),
+                                    progress, aovs, self.deterministic)
+            what = self._store(key, case, more, cached)
             return read_reference(path), what
 
-    @staticmethod
-    def _store(path: Path, case: Case, more: Rendered, cached: Reference | None) -> str:
-        if cached is not None:
-            write_rendered(path, case, combined(rendered_from(cached), more))
-            return "extended"
-        write_rendered(path, case, more)
-        return "rendered"
+    def _store(self, key: str, case: Case, more: Rendered, cached: Reference | None) -> str:
+        """Write the reference of ``key`` (``more``, or ``cached`` extended by it), then remove its job
+        folder, whose passes are in the reference now (or, after a cluster's render, outdated)."""
+        write_rendered(self.path(key), case, more if cached is None else combined(rendered_from(cached), more))
+        shutil.rmtree(self.job_folder(key), ignore_errors=True)
+        return "rendered" if cached is None else "extended"

@@ -15,7 +15,7 @@ from typing import Any
 
 import numpy as np
 
-from skyref.atmosphere.models.base import NotCovered, checked_output, model_call
+from skyref.atmosphere.models.base import SKY, NotCovered, checked_output, lacking, model_call
 from skyref.scenes.projection import pixel_directions
 from skyref.validate.aerial import aerial_case, aerial_model_result
 from skyref.validate.metrics import check_model_image, score
@@ -48,6 +48,8 @@ def model_result(model: Any, result: CaseResult, image: np.ndarray | None = None
     the reference radiance on every valid pixel)."""
     if image is None and result.aerial is not None:
         return aerial_model_result(model, result)
+    if image is None and lacking(model, SKY):
+        return ModelResult(model.name, None, not_covered=lacking(model, SKY))
     case, reference = result.case, result.reference
     start = time.perf_counter()
     try:

@@ -17,6 +17,11 @@ Conventions:
 - Signed relative error of a model image m against the reference r: (Y(m) − Y(r)) / Y(r)
   per pixel, shown clipped to ±:data:`HEAT_LIMIT` on a diverging map (red: model too
   bright, blue: too dark); grey where the pixel is not scored or Y(r) ≤ 0.
+- Units: radiance is in the Case's mode units (:func:`radiance_unit`): in rgb mode per unit
+  top-of-atmosphere solar irradiance at each channel's wavelength (sr⁻¹), in spectral mode the
+  linear Rec.709 radiance of the ASTM G173 sun (W m⁻² sr⁻¹).
+- Text is at least :data:`FONT_SIZE` points, 11 px at :data:`DPI` when a figure is shown at its
+  own size (the report shows plots at most that wide, colour bars at their size).
 - Curves sample the images at the pixel nearest to each direction of the curve
   (``CaseResult.directions``), and plot each pixel at its own angle along the curve.
   A direction further than :data:`NEAREST_LIMIT` pixel spacings from every scored
@@ -35,6 +40,7 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.cm import ScalarMappable
 from matplotlib.colors import LogNorm, Normalize
 from matplotlib.figure import Figure
+from matplotlib.lines import Line2D
 from PIL import Image
 
 from skyref.scenes.preview import auto_exposure, luminance, tone_mapped
@@ -60,6 +66,15 @@ LABEL_LENGTH = 28
 """Legend labels longer than this are shortened."""
 
 DPI = 100
+FONT_SIZE = 8
+"""Points: the smallest text of every figure (11 px at DPI)."""
+
+BAR_WIDTH = 256
+"""Pixels: the colour bar's width, the report's thumbnail width, so it is shown at its own size."""
+
+MARKERS = ("o", "s", "^", "D", "v", "P", "X")
+"""The models' markers; 7 and the 10 colours are coprime, so 70 models get distinct pairs."""
+
 LUMINOUS_EFFICACY = 683.002
 """lm/W: luminance = 683.002·Y cd/m² in spectral mode (``atmosphere.spectrum.K_M``)."""
 
@@ -122,14 +137,14 @@ def heat_map(error: np.ndarray) -> bytes:
 
 
 def heat_colour_bar() -> bytes:
-    """PNG of the heat maps' colour bar (−HEAT_LIMIT … +HEAT_LIMIT, in %)."""
-    figure = Figure(figsize=(3.2, 0.75), dpi=DPI, layout="constrained")
+    """PNG of the heat maps' colour bar (−HEAT_LIMIT … +HEAT_LIMIT, in %), :data:`BAR_WIDTH` pixels wide."""
+    figure = Figure(figsize=(BAR_WIDTH / DPI, 0.85), dpi=DPI, layout="constrained")
     axes = figure.add_subplot()
     norm = Normalize(-100 * HEAT_LIMIT, 100 * HEAT_LIMIT)
     bar = figure.colorbar(ScalarMappable(norm=norm, cmap=colormaps[HEAT_COLORMAP]), cax=axes,
                           orientation="horizontal", extend="both")
-    bar.set_label("(model − ref) / ref, luminance-like [%]", fontsize=8)
-    bar.ax.tick_params(labelsize=8)
+    bar.set_label("(model − ref) / ref, luminance-like [%]", fontsize=FONT_SIZE)
+    bar.ax.tick_params(labelsize=FONT_SIZE)
     return figure_png(figure)
 
 
@@ -223,7 +238,7 @@ def curve_plot(result, curve: str, models: Sequence[str] | None = None) -> bytes
         if model.not_covered is None and model.image is not None and np.shape(model.image) == result.reference.radiance.shape:
             curves[name] = (i, np.asarray(model.image, dtype=np.float64).reshape(-1, 3)[index])
     figure = Figure(figsize=(11, 3.3), dpi=DPI)
-    figure.subplots_adjust(left=0.06, right=0.83, bottom=0.16, top=0.84, wspace=0.28)
+    figure.subplots_adjust(left=0.085, right=0.83, bottom=0.16, top=0.84, wspace=0.28)
     panels = figure.subplots(1, 3, sharex=True)
     positive = bool(np.all(reference > 0))
     for c, (axes, label) in enumerate(zip(panels, channel_names(result.case))):
@@ -233,7 +248,8 @@ def curve_plot(result, curve: str, models: Sequence[str] | None = None) -> bytes
         axes.fill_between(angle, low, high, color="0.75", step="mid", label="reference ±2σ", linewidth=0)
         axes.plot(angle, reference[:, c], color="black", linewidth=1.2, label="reference")
         for name, (i, values) in curves.items():
-            axes.plot(angle, values[:, c], linewidth=1.0, label=plot_label(name), **model_style(i))
+            axes.plot(angle, values[:, c], linewidth=1.0, label=plot_label(name), markevery=0.1, markersize=3,
+                      **model_style(i))
         if positive:
             axes.set_yscale("log")
         if curve == "almucantar":
@@ -246,10 +262,10 @@ def curve_plot(result, curve: str, models: Sequence[str] | None = None) -> bytes
             axes.set_xlim(float(angle.min()) - 1.0, float(angle.max()) + 1.0)
             axes.set_xlabel("view zenith angle, + toward the sun [deg]")
         axes.set_title(label, fontsize=9)
-        axes.tick_params(labelsize=8)
-    panels[0].set_ylabel("radiance", fontsize=9)
+        axes.tick_params(which="both", labelsize=FONT_SIZE)
+    panels[0].set_ylabel(f"radiance\n[{radiance_unit(result.case.mode)}]", fontsize=9)
     handles, labels = panels[0].get_legend_handles_labels()
-    figure.legend(handles, labels, loc="center right", fontsize=7, frameon=False)
+    figure.legend(handles, labels, loc="center right", fontsize=FONT_SIZE, frameon=False)
     figure.suptitle(f"{'solar almucantar' if curve == 'almucantar' else 'principal plane'}"
                     f" (sun elevation {math.degrees(result.case.sun_elevation):.1f}°)", fontsize=10)
     return figure_png(figure)
@@ -275,7 +291,7 @@ def distance_plot(result, models: Sequence[str] | None = None, k: float = 2.0) -
     distance = np.array(LADDER_DISTANCES) / 1e3
     names = list(result.models) if models is None else [m for m in models if m in result.models]
     figure = Figure(figsize=(11, 5.6), dpi=DPI)
-    figure.subplots_adjust(left=0.07, right=0.83, bottom=0.09, top=0.9, wspace=0.28, hspace=0.3)
+    figure.subplots_adjust(left=0.085, right=0.83, bottom=0.09, top=0.9, wspace=0.28, hspace=0.3)
     panels = figure.subplots(2, 3, sharex=True)
     for row, (term, label) in zip(panels, DISTANCE_TERMS):
         mean, stderr = getattr(result.aerial, term)
@@ -289,15 +305,17 @@ def distance_plot(result, models: Sequence[str] | None = None, k: float = 2.0) -
                 model = result.models[name]
                 if model.aerial is not None:
                     values = column_means(columns, getattr(model.aerial, term))
-                    axes.plot(distance, values[:, c], linewidth=1.0, label=plot_label(name), **model_style(i))
+                    axes.plot(distance, values[:, c], linewidth=1.0, label=plot_label(name), markersize=4,
+                              **model_style(i))
             axes.set_xscale("log")
             axes.set_title(f"{label}, {channel}", fontsize=9)
-            axes.tick_params(labelsize=8)
-        row[0].set_ylabel(label, fontsize=9)
+            axes.tick_params(which="both", labelsize=FONT_SIZE)
+        unit = radiance_unit(result.case.mode) if term == "inscatter" else "1"
+        row[0].set_ylabel(f"{label}\n[{unit}]", fontsize=9)
     for axes in panels[-1]:
         axes.set_xlabel("ground distance [km]", fontsize=9)
     handles, labels = panels[0][0].get_legend_handles_labels()
-    figure.legend(handles, labels, loc="center right", fontsize=7, frameon=False)
+    figure.legend(handles, labels, loc="center right", fontsize=FONT_SIZE, frameon=False)
     figure.suptitle(f"distance ladder (sun elevation {math.degrees(result.case.sun_elevation):.1f}°, "
                     f"pixels of each column averaged)", fontsize=10)
     return figure_png(figure)
@@ -331,8 +349,9 @@ def sun_elevation_groups(results: Sequence) -> list[tuple[str, list]]:
 def error_vs_sun_elevation_plot(results: Sequence, metric: str = "rrmse", title: str = "",
                                 models: Sequence[str] | None = None) -> bytes | None:
     """PNG: ``metric`` per model against the sun's elevation over ``results`` (Cases of one
-    group), with each model's noise floor dashed and hollow markers where the difference
-    is not significant; None if no model has two values to join."""
+    group), each model a solid line with its colour and marker (``model_style``), its noise floor
+    dashed in its colour (the only dashed lines), hollow markers where the difference is not
+    significant, and legend entries for both; None if no model has two values to join."""
     from skyref.validate.leaderboard import NOISE_FLOOR_PREFIX, SIGNIFICANT_PREFIX, number
 
     names: list[str] = list(models) if models is not None else []
@@ -361,23 +380,28 @@ def error_vs_sun_elevation_plot(results: Sequence, metric: str = "rrmse", title:
     all_positive = all(p[1] > 0 for _, points in series.values() for p in points)
     for name, (i, points) in series.items():
         style = model_style(i)
-        colour = style["color"]
-        x = [p[0] for p in points]
-        axes.plot(x, [p[1] for p in points], linewidth=1.2, label=plot_label(name), **style)
-        for elevation, value, _, significant in points:
-            hollow = significant is False
-            axes.plot([elevation], [value], marker="o", color=colour,
-                      markerfacecolor="white" if hollow else colour, markersize=5)
+        axes.plot([p[0] for p in points], [p[1] for p in points], linewidth=1.2, markersize=5,
+                  label=plot_label(name), **style)
+        hollow = [p for p in points if p[3] is False]
+        if hollow:
+            axes.plot([p[0] for p in hollow], [p[1] for p in hollow], linestyle="none", marker=style["marker"],
+                      color=style["color"], markerfacecolor="white", markersize=5)
         floors = [(p[0], p[2]) for p in points if p[2] is not None]
         if floors:
             all_positive = all_positive and all(f > 0 for _, f in floors)
-            axes.plot([f[0] for f in floors], [f[1] for f in floors], color=colour, linewidth=0.8, linestyle="--")
+            axes.plot([f[0] for f in floors], [f[1] for f in floors], color=style["color"], linewidth=0.8,
+                      linestyle="--")
     if all_positive:
         axes.set_yscale("log")
-    axes.set_xlabel("sun elevation [deg]")
-    axes.set_ylabel(metric)
-    axes.set_title(plot_text(title) + "\n(dashed: noise floor; hollow: not significant)", fontsize=9)
-    figure.legend(*axes.get_legend_handles_labels(), loc="center right", fontsize=7, frameon=False)
+    axes.set_xlabel("sun elevation [deg]", fontsize=9)
+    axes.set_ylabel(metric, fontsize=9)
+    axes.tick_params(labelsize=FONT_SIZE)
+    axes.set_title(plot_text(title), fontsize=9)
+    handles, labels = axes.get_legend_handles_labels()
+    handles += [Line2D([], [], color="0.4", linewidth=0.8, linestyle="--"),
+                Line2D([], [], color="0.4", linestyle="none", marker="o", markerfacecolor="white")]
+    labels += ["noise floor (model's colour)", "not significant"]
+    figure.legend(handles, labels, loc="center right", fontsize=FONT_SIZE, frameon=False)
     return figure_png(figure)
 
 
@@ -430,26 +454,31 @@ def reference_maps(result) -> bytes | None:
         shown = axes.imshow(np.ma.masked_invalid(data), cmap=grey, norm=norm, extent=extent,
                             aspect="auto" if projection == "latlong" else "equal", interpolation="nearest")
         bar = figure.colorbar(shown, ax=axes, fraction=0.08, pad=0.03)
-        bar.ax.tick_params(labelsize=7)
+        bar.ax.tick_params(labelsize=FONT_SIZE)
         axes.set_title(label, fontsize=9)
-        axes.tick_params(labelsize=7)
+        axes.tick_params(labelsize=FONT_SIZE)
         if projection == "latlong":
-            axes.set_xlabel("azimuth [deg]", fontsize=8)
+            axes.set_xlabel("azimuth [deg]", fontsize=FONT_SIZE)
             if i == 0:
-                axes.set_ylabel("elevation [deg]", fontsize=8)
+                axes.set_ylabel("elevation [deg]", fontsize=FONT_SIZE)
         else:
             axes.set_xticks([])
             axes.set_yticks([])
-            axes.set_xlabel("map view: right +X, up +Y", fontsize=8)
+            axes.set_xlabel("map view: right +X, up +Y", fontsize=FONT_SIZE)
     return figure_png(figure)
 
 
 # --- helpers -----------------------------------------------------------------------
 
 def model_style(i: int) -> dict[str, Any]:
-    """Line colour and style of the i-th model (in the report's model order), the same in
-    every plot: the ten tab10 colours, then again dashed, dotted, dash-dotted."""
-    return {"color": colormaps["tab10"](i % 10), "linestyle": ("-", "--", ":", "-.")[(i // 10) % 4]}
+    """Colour and marker of the i-th model (in the report's model order), the same in every plot:
+    a solid line, the ten tab10 colours and the :data:`MARKERS` in turn (dashed lines are noise floors)."""
+    return {"color": colormaps["tab10"](i % 10), "marker": MARKERS[i % len(MARKERS)], "linestyle": "-"}
+
+
+def radiance_unit(mode: str) -> str:
+    """The unit of radiance in ``mode`` ("rgb" or "spectral"; module docstring)."""
+    return "W m⁻² sr⁻¹" if mode == "spectral" else "sr⁻¹, per unit TOA irradiance"
 
 
 def plot_text(text: Any) -> str:

@@ -1,10 +1,13 @@
 """The HTML report: one self-contained file that opens offline.
 
-Every picture is embedded as a base64 PNG ``data:`` URI; there are no external
-resources, and the page's Content-Security-Policy forbids fetching any (only
-``data:`` images, the inline style, and the one inline script by its hash). Every
-user-controlled string (model names, reasons, case ids, atmosphere names, paths,
-the title, metric names) goes through ``html.escape``.
+Every picture is embedded as a base64 PNG ``data:`` URI, the comparison's radiance as a JSON
+data block (``validate.compare``); there are no external resources, and the page's
+Content-Security-Policy forbids fetching any (only ``data:`` images, the inline style, and the
+inline scripts of :data:`SCRIPTS` by their hashes). Every user-controlled string (model names and
+descriptions, reasons, case ids, atmosphere names, paths, the title, metric names) goes through
+``html.escape`` (or, in the data block, JSON with ``<``, ``>``, ``&`` escaped, set as text by the
+script). Numbers are shown to 3 significant digits (integers whole). Every table of scores sorts
+by a column when its header is clicked (:data:`SORT_SCRIPT`).
 
 Contents:
 
@@ -13,20 +16,23 @@ Contents:
    significant against the reference's noise on some Case are greyed and marked ≈; the
    sky Cases in one table and, when there are aerial Cases, the aerial perspective in a
    second (final image on the surfaces, transmittance, in-scattering; and the composite floor);
+   then, given the model objects, a table of the models: name, capabilities, description;
 2. when the results hold daytime earth-bruneton Cases over a black ground in rgb mode, the RMSE
    of Bruneton 2017 and Hillaire 2020 next to Hillaire's published figure for Bruneton's model
    (``validate.paper_figures``);
-3. the gallery, one row per Case: the reference's thumbnail (tone-mapped,
-   ``scenes.preview``) and for each model its thumbnail at the reference's exposure
-   and its signed relative-error heat map with colour bar (``validate.plots``), or its
-   reason when it does not cover the Case;
+3. the gallery, one block per Case: the reference's thumbnail (tone-mapped, ``scenes.preview``)
+   with the heat maps' colour bar first, then for each model its thumbnail at the reference's
+   exposure and its signed relative-error heat map (``validate.plots``), or its reason when it does
+   not cover the Case, wrapped to the window's width (the reference always leads its block);
+   then the interactive comparison of one Case at a time (``validate.compare``);
 4. per Case: radiance along the solar almucantar and the principal plane with the
    reference's ±2·stderr band, maps of the reference's luminance and u′v′, and every
    model's metrics; for an aerial Case instead of the curves and maps, the distance plot
    of the distance ladder (in-scattering and transmittance against distance, ±2·stderr
    band, ``plots.distance_plot``) or the image rows of the terrain (the reference, each
    model's final image at its exposure, the relative error of the final image, of the
-   transmittance and of the in-scattering), and a table of the aerial terms' metrics;
+   transmittance and of the in-scattering), and two tables, each captioned: the final image
+   over every pixel it scores, and the aerial terms on the surface pixels only;
 5. error against sun elevation per group of Cases that share atmosphere and observer;
 6. given the suite's sunlight scores (``validate.sunlight``), the sun models against the exact
    direct sun and the horizontal irradiance of the sky Cases (``validate.sunlight_report``);
@@ -45,6 +51,7 @@ import datetime
 import hashlib
 import math
 import os
+from collections.abc import Sequence
 from html import escape
 from pathlib import Path
 from typing import Any
@@ -52,7 +59,7 @@ from typing import Any
 import numpy as np
 
 from skyref.files import atomic_output
-from skyref.validate import paper_figures, plots, sunlight_report, validation_report
+from skyref.validate import compare, paper_figures, plots, sunlight_report, validation_report
 from skyref.validate.aerial import surface_pixels
 from skyref.validate.experiments import report as experiments_report
 from skyref.validate.experiments.result import read_results
@@ -72,6 +79,24 @@ IMAGE_CHECK_SCRIPT = (
     "document.body.setAttribute('data-images-ok',b===0?'true':'false');});"
 )
 
+#: Makes every ``table.sortable`` sort its body rows by a column when that header is clicked:
+#: ascending first, then descending; by ``data-value`` as numbers where the cell has one (an empty
+#: one, no value, sorts last either way), else by the cell's text.
+SORT_SCRIPT = r"""(function(){
+function key(cell){if(!cell)return null;var v=cell.getAttribute('data-value');
+ if(v===null)return cell.textContent.trim().toLowerCase();return v===''?null:parseFloat(v);}
+function sort(table,column,th){var body=table.tBodies[0],rows=Array.prototype.slice.call(body.rows),
+ up=th.getAttribute('aria-sort')!=='ascending';
+ rows.sort(function(a,b){var x=key(a.cells[column]),y=key(b.cells[column]);
+  if(x===null||y===null)return (x===null)-(y===null);
+  return (x<y?-1:x>y?1:0)*(up?1:-1);});
+ rows.forEach(function(row){body.appendChild(row);});
+ Array.prototype.forEach.call(th.parentNode.cells,function(h){h.removeAttribute('aria-sort');});
+ th.setAttribute('aria-sort',up?'ascending':'descending');}
+Array.prototype.forEach.call(document.querySelectorAll('table.sortable'),function(table){
+ Array.prototype.forEach.call(table.tHead.rows[0].cells,function(th,column){th.title='sort by this column';
+  th.addEventListener('click',function(){sort(table,column,th);});});});})();"""
+
 STYLE = """
 body{font-family:system-ui,-apple-system,"Segoe UI",Roboto,sans-serif;margin:1.5em;color:#222;background:#fff}
 h1{margin-bottom:.2em} h2{margin-top:1.6em;border-bottom:1px solid #ccc}
@@ -82,19 +107,31 @@ th{background:#f3f3f3}
 table.board td.num{text-align:right;font-variant-numeric:tabular-nums;white-space:nowrap}
 .floor{color:#777;font-size:.8em}
 .ns{color:#999;font-style:italic}
-td.nc{color:#a33;font-style:italic;max-width:18em}
-td.case{max-width:14em;min-width:9em}
+td.nc,p.nc{color:#a33;font-style:italic;max-width:18em}
 .scroll{overflow-x:auto}
 img.thumb{width:256px;height:auto;image-rendering:pixelated;display:block}
 img.plot{max-width:100%;height:auto;display:block;margin:.3em 0}
-img.bar{width:240px;height:auto;display:block}
+img.bar{width:auto;max-width:100%;height:auto;display:block}
+table.sortable th{cursor:pointer}
+th[aria-sort=ascending]::after{content:" ▲"} th[aria-sort=descending]::after{content:" ▼"}
+table caption{text-align:left;font-size:.9em;font-weight:bold;padding:.2em 0}
+.case-block{margin:.8em 0 1.4em}
+.case-block h3{margin:.2em 0}
+.tiles{display:flex;flex-wrap:wrap;gap:.6em}
+figure.tile{margin:0;width:256px;overflow-wrap:anywhere}
+figure.tile figcaption{font-weight:bold;font-size:.9em}
+figure.ref{outline:2px solid #444;outline-offset:2px}
+table.models td:first-child{white-space:nowrap} td.description{font-size:.85em}
 .small{font-size:.8em}
 .figure-row{display:flex;flex-wrap:wrap;gap:1em}
 details{margin:.3em 0}
 code{font-size:.9em}
 .pass{color:#176a1e;font-weight:bold} .fail{color:#a33;font-weight:bold}
 pre{white-space:pre-wrap;max-height:24em;overflow:auto}
-"""
+""" + compare.STYLE
+
+SCRIPTS = (IMAGE_CHECK_SCRIPT, SORT_SCRIPT, compare.SCRIPT)
+"""The page's inline scripts, each allowed by its hash in the Content-Security-Policy."""
 
 
 def _csp_hash(text: str) -> str:
@@ -102,43 +139,52 @@ def _csp_hash(text: str) -> str:
 
 
 CONTENT_SECURITY_POLICY = (f"default-src 'none'; img-src data:; style-src {_csp_hash(STYLE)}; "
-                           f"script-src {_csp_hash(IMAGE_CHECK_SCRIPT)}; base-uri 'none'; form-action 'none'")
+                           f"script-src {' '.join(_csp_hash(script) for script in SCRIPTS)}; base-uri 'none'; "
+                           "form-action 'none'")
 
 
 def write_report(path: str | os.PathLike, results: list, title: str = "skyref report",
                  sunlight: dict[str, Any] | None = None, experiments: list[dict[str, Any]] | None = None,
-                 validation: dict[str, Any] | None = None) -> Path:
+                 validation: dict[str, Any] | None = None, models: Sequence[Any] | None = None) -> Path:
     """Write the HTML report of ``results`` (``CaseResult``s) to ``path`` atomically and
     return its path. If ``path`` is an existing folder the file is ``path/report.html``. ``sunlight``:
     the suite's sunlight scores (``validate.sunlight.sunlight_scores``), shown in a section of their own.
     ``experiments``: research experiment results (``validate.experiments.result.read_results``); by
     default those found in ``experiments/`` beside the report. ``validation``: a ``validation.json``
-    document of ``skyref validate`` (``validate.checks.read_validation``), shown in a section of its own."""
+    document of ``skyref validate`` (``validate.checks.read_validation``), shown in a section of its own.
+    ``models``: the model objects scored (``name``, ``description``, ``capabilities``), for the table of
+    models and the leaderboards' tooltips; without them no descriptions are shown."""
     path = Path(path)
     if path.is_dir():
         path = path / REPORT_NAME
     text = report_html(results, title, sunlight, read_results(path.parent) if experiments is None else experiments,
-                       validation)
+                       validation, models)
     with atomic_output(path, ".html") as temporary:
         temporary.write_text(text, encoding="utf-8")
     return path
 
 
 def report_html(results: list, title: str = "skyref report", sunlight: dict[str, Any] | None = None,
-                experiments: list[dict[str, Any]] | None = None, validation: dict[str, Any] | None = None) -> str:
-    """The report as one HTML string (module docstring)."""
+                experiments: list[dict[str, Any]] | None = None, validation: dict[str, Any] | None = None,
+                models: Sequence[Any] | None = None) -> str:
+    """The report as one HTML string (module docstring); ``models`` as for ``write_report``."""
     board, aerial_board = leaderboard(results), aerial_leaderboard(results)
     order = [entry["name"] for entry in board["models"]]
     order += [entry["name"] for entry in aerial_board["models"] if entry["name"] not in order]
+    described = {str(model.name): model for model in reversed(models or [])}  # the first of a name wins
+    descriptions = {name: str(getattr(model, "description", "")) for name, model in described.items()}
     anchors = {id(result): f"case-{i}" for i, result in enumerate(results)}
     stamp = datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
+    comparison = compare.section(results, order)
     scored = [
-        _leaderboard_section(board, "leaderboard", "Leaderboard", SKY_BOARD_NOTE)
+        _leaderboard_section(board, "leaderboard", "Leaderboard", SKY_BOARD_NOTE, descriptions)
         if board["cases"] or not aerial_board["cases"] else "",
-        _leaderboard_section(aerial_board, "aerial-leaderboard", "Aerial perspective", _aerial_board_note(aerial_board))
-        if aerial_board["cases"] else "",
+        _leaderboard_section(aerial_board, "aerial-leaderboard", "Aerial perspective", _aerial_board_note(aerial_board),
+                             descriptions) if aerial_board["cases"] else "",
+        _models_section(described, order),
         _paper_section(paper_figures.hillaire_2020_comparison(results)),
         _gallery_section(results, order, anchors),
+        comparison,
         _cases_section(results, order, anchors),
         _trend_section(results, order),
     ] if results or not (experiments or validation) else []  # a page of experiments or checks only has no Cases
@@ -152,13 +198,15 @@ def report_html(results: list, title: str = "skyref report", sunlight: dict[str,
         "<body>",
         f"<h1>{escape(str(title))}</h1>",
         f'<p class="meta">{len(results)} case(s), {len(order)} model(s); generated {stamp}. '
-        "Radiance is in each Case's mode units; relative metrics are fractions (0.01 = 1 %).</p>"
+        f"Radiance is in each Case's mode units: in rgb mode {plots.radiance_unit('rgb')}, each channel at "
+        f"its wavelength; in spectral mode linear Rec.709 of the ASTM G173 sun, {plots.radiance_unit('spectral')}. "
+        "Relative metrics are fractions (0.01 = 1 %). Click a table's header to sort by it.</p>"
         if scored else f'<p class="meta">Generated {stamp}.</p>',
         *scored,
         sunlight_report.section(sunlight, _img, order),
         experiments_report.section(experiments or [], _img),
         validation_report.section(validation),
-        f"<script>{IMAGE_CHECK_SCRIPT}</script>",
+        *(f"<script>{script}</script>" for script in SCRIPTS if script is not compare.SCRIPT or comparison),
         "</body></html>",
     ]
     return "\n".join(parts) + "\n"
@@ -184,13 +232,16 @@ def _aerial_board_note(board: dict[str, Any]) -> str:
             "holds the reduction of the product to Rec.709.")
 
 
-def _leaderboard_section(board: dict[str, Any], section_id: str, title: str, note: str) -> str:
+def _leaderboard_section(board: dict[str, Any], section_id: str, title: str, note: str,
+                         descriptions: dict[str, str]) -> str:
+    """A leaderboard table (sortable) with its notes; a model's description is its name's tooltip."""
     metrics = board["metrics"]
     head = "".join(f"<th>{escape(m)}</th>" for m in metrics)
     rows = []
     for rank, entry in enumerate(board["models"], start=1):
-        cells = [f"<td>{rank}</td>", f"<td>{escape(str(entry['name']))}</td>",
-                 f'<td class="num">{entry["covered"]}/{entry["covered"] + entry["not_covered"]}</td>']
+        name = str(entry["name"])
+        cells = [_num_td(rank, str(rank)), _name_td(name, descriptions),
+                 _num_td(entry["covered"], f'{entry["covered"]}/{entry["covered"] + entry["not_covered"]}')]
         for metric in metrics:
             mean, worst = entry["mean"].get(metric), entry["max"].get(metric)
             floor = entry["noise_floor"].get(metric)
@@ -203,15 +254,15 @@ def _leaderboard_section(board: dict[str, Any], section_id: str, title: str, not
             if entry["significant_cases"].get(metric, 0) < entry["known_cases"].get(metric, 0):
                 text += (f'<br><span class="floor">significant {entry["significant_cases"][metric]}'
                          f'/{entry["known_cases"][metric]}</span>')
-            cells.append(f'<td class="num">{text}</td>')
-        cells.append(f'<td class="num">{_number(entry["seconds"])}</td>')
+            cells.append(_num_td(mean, text))
+        cells.append(_num_td(entry["seconds"], _number(entry["seconds"])))
         rows.append("<tr>" + "".join(cells) + "</tr>")
     missing = [f"<li>{escape(str(entry['name']))}: "
                + "; ".join(f"{escape(str(c['case']))} ({escape(str(c['reason']))})" for c in entry["not_covered_cases"])
                + "</li>" for entry in board["models"] if entry["not_covered"]]
     return "\n".join([
         f'<section id="{section_id}"><h2>{escape(title)}</h2>',
-        '<table class="board"><thead><tr><th>#</th><th>model</th><th>cases</th>' + head
+        '<table class="board sortable"><thead><tr><th>#</th><th>model</th><th>cases</th>' + head
         + "<th>seconds</th></tr></thead><tbody>",
         *(rows or [f'<tr><td colspan="{len(metrics) + 4}">no models scored</td></tr>']),
         "</tbody></table>",
@@ -220,6 +271,21 @@ def _leaderboard_section(board: dict[str, Any], section_id: str, title: str, not
         ("<p class=\"small\">Not covered:</p><ul class=\"small\">" + "".join(missing) + "</ul>") if missing else "",
         "</section>",
     ])
+
+
+def _models_section(models: dict[str, Any], order: list[str]) -> str:
+    """The table of the models (name → model object): name, capabilities, description; those of the
+    report's ``order`` first; "" without models."""
+    if not models:
+        return ""
+    rows = []
+    for name in [n for n in order if n in models] + [n for n in models if n not in order]:
+        capabilities = ", ".join(sorted(str(c) for c in getattr(models[name], "capabilities", ()) or ())) or "—"
+        rows.append(f"<tr><td>{escape(name)}</td><td>{escape(capabilities)}</td>"
+                    f'<td class="description">{escape(str(getattr(models[name], "description", "")))}</td></tr>')
+    return "\n".join(['<section id="models"><h2>Models</h2>',
+                      '<table class="models"><thead><tr><th>model</th><th>capabilities</th><th>description</th>'
+                      "</tr></thead><tbody>", *rows, "</tbody></table></section>"])
 
 
 PAPER_SECTION_TITLE = "Bruneton 2017 and Hillaire 2020 against Hillaire's published figure"
@@ -277,50 +343,65 @@ def _paper_model_row(name: str, summary: dict[str, Any], paper: list[float]) -> 
 
 def _paper_case_row(case: dict[str, Any], names: list[str]) -> str:
     cells = [_milli(case["models"][n]["rmse"]) if n in case["models"] else "—" for n in names]
-    return (f"<tr><td>{escape(str(case['case_id']))}</td><td class=\"num\">{case['sun_elevation_deg']:.4g}</td>"
+    return (f"<tr><td>{escape(str(case['case_id']))}</td><td class=\"num\">{_number(case['sun_elevation_deg'])}</td>"
             + "".join(f'<td class="num">{cell}</td>' for cell in [_milli(case["noise"]), *cells]) + "</tr>")
 
 
 def _gallery_section(results: list, order: list[str], anchors: dict[int, str]) -> str:
+    """The Images section: one block per Case (:func:`_gallery_block`)."""
     bar = _img(plots.heat_colour_bar(), "colour bar of the relative-error heat maps", "bar")
-    head = "<th>case</th><th>reference</th>" + "".join(f"<th>{escape(str(name))}</th>" for name in order)
-    rows = []
-    for result in results:
-        exposure = plots.reference_exposure(result)
-        cells = [f'<td class="case"><a href="#{anchors[id(result)]}">{escape(str(result.case_id))}</a><br>'
-                 f'<span class="small">{escape(_case_summary(result.case))}</span></td>',
-                 "<td>" + _img(plots.thumbnail(result.reference.radiance, exposure),
-                               f"reference of {result.case_id}", "thumb")
-                 + f'<span class="small">exposure {_number(exposure)}</span></td>']
-        for name in order:
-            cells.append(_model_cell(result, name, exposure, bar))
-        rows.append("<tr>" + "".join(cells) + "</tr>")
     return "\n".join([
         '<section id="gallery"><h2>Images</h2>',
         '<p class="small">Each model at the reference\'s exposure, and below it the signed relative error '
         "of its luminance-like value (0.2126 R + 0.7152 G + 0.0722 B), (model − ref)/ref, clipped at "
         f"±{100 * plots.HEAT_LIMIT:g} %: red too bright, blue too dark, grey not scored.</p>",
-        '<div class="scroll"><table><thead><tr>' + head + "</tr></thead><tbody>", *rows, "</tbody></table></div>",
+        *(_gallery_block(result, order, anchors[id(result)], bar) for result in results),
         "</section>"])
 
 
-def _model_cell(result, name: str, exposure: float, bar: str) -> str:
-    model = result.models.get(name)
+def _gallery_block(result, order: list[str], anchor: str, bar: str) -> str:
+    """One Case: its link and summary, then its tiles wrapped to the window: the reference (with its
+    exposure and the colour ``bar``) first, then each model of ``order``."""
+    exposure = plots.reference_exposure(result)
+    reference = _tile("reference", _img(plots.thumbnail(result.reference.radiance, exposure),
+                                        f"reference of {result.case_id}", "thumb")
+                      + f'<span class="small">exposure {_number(exposure)}</span>' + bar, "ref")
+    tiles = [reference, *(_model_tile(result, name, exposure) for name in order)]
+    return (f'<div class="case-block"><h3><a href="#{anchor}">{escape(str(result.case_id))}</a></h3>'
+            f'<p class="small">{escape(_case_summary(result.case))}</p>'
+            f'<div class="tiles">{"".join(tiles)}</div></div>')
+
+
+def _tile(caption: str, body: str, css_class: str = "") -> str:
+    """A gallery tile: ``caption`` (plain text) over ``body`` (HTML)."""
+    return f'<figure class="tile {css_class}"><figcaption>{escape(caption)}</figcaption>{body}</figure>'
+
+
+def _no_image(result, model) -> str | None:
+    """Why ``model`` (a ModelResult or None) has no image to show on ``result``'s Case (HTML), or None."""
     if model is None:
-        return f'<td class="nc">{NOT_SCORED}</td>'
+        return NOT_SCORED
     if model.not_covered is not None or model.image is None:
         reason = model.not_covered if model.not_covered is not None else "no image"
-        return f'<td class="nc">not covered: {escape(str(reason))}</td>'
+        return f"not covered: {escape(str(reason))}"
     if np.shape(model.image) != np.shape(result.reference.radiance):
-        return (f'<td class="nc">image shape {escape(str(np.shape(model.image)))} differs from the '
-                f"reference's {escape(str(np.shape(result.reference.radiance)))}</td>")
+        return (f"image shape {escape(str(np.shape(model.image)))} differs from the reference's "
+                f"{escape(str(np.shape(result.reference.radiance)))}")
+    return None
+
+
+def _model_tile(result, name: str, exposure: float) -> str:
+    """A model's tile: its thumbnail at ``exposure``, its heat map and rrmse, or why it has none."""
+    model = result.models.get(name)
+    reason = _no_image(result, model)
+    if reason is not None:
+        return _tile(name, f'<p class="nc">{reason}</p>', "nc")
     error = plots.relative_error(result, model.image)
     rrmse = number((model.metrics or {}).get("rrmse"))
     text = "" if rrmse is None else (
         f'<span class="small">rrmse {_value(rrmse, model.metrics.get(SIGNIFICANT_PREFIX + "rrmse") is False)}</span>')
-    return ("<td>" + _img(plots.thumbnail(model.image, exposure), f"{name} on {result.case_id}", "thumb")
-            + _img(plots.heat_map(error), f"relative error of {name} on {result.case_id}", "thumb")
-            + bar + text + "</td>")
+    return _tile(name, _img(plots.thumbnail(model.image, exposure), f"{name} on {result.case_id}", "thumb")
+                 + _img(plots.heat_map(error), f"relative error of {name} on {result.case_id}", "thumb") + text)
 
 
 def _cases_section(results: list, order: list[str], anchors: dict[int, str]) -> str:
@@ -328,7 +409,7 @@ def _cases_section(results: list, order: list[str], anchors: dict[int, str]) -> 
     for result in results:
         reference = result.reference
         render = (getattr(reference, "metadata", None) or {}).get("render") or {}
-        record = ", ".join(f"{escape(str(k))} {escape(str(render[k]))}"
+        record = ", ".join(f"{escape(str(k))} {_text(render[k])}"
                            for k in ("integrator", "spp", "passes", "seed", "max_depth", "seconds") if k in render)
         parts += [f'<h3 id="{anchors[id(result)]}">{escape(str(result.case_id))}</h3>',
                   f'<p class="meta">{escape(_case_summary(result.case))}<br>reference '
@@ -416,7 +497,7 @@ def _aerial_terms_table(result, order: list[str]) -> str:
     """Per covering model: which pixels its final image scores, the final image's rrmse on the surfaces and
     the rrmse and mean relative error of its transmittance and in-scattering, with noise floors; and
     the Case's composite floor."""
-    head = ("<th>model</th><th>final image covers</th><th>final rrmse, surfaces</th><th>transmittance rrmse</th>"
+    head = ("<th>model</th><th>final image covers</th><th>final rrmse</th><th>transmittance rrmse</th>"
             "<th>in-scattering rrmse</th><th>in-scattering mean_rel_err</th>")
     rows = []
     for name in order:
@@ -425,17 +506,18 @@ def _aerial_terms_table(result, order: list[str]) -> str:
             continue
         flat = aerial_metrics(model)
         cells = [f"<td>{escape(str(name))}</td>", f'<td class="small">{escape(model.aerial.final_covers)}</td>']
-        cells += [f'<td class="num">{_metric_cell(flat, key)}</td>'
+        cells += [_num_td(flat.get(key), _metric_cell(flat, key))
                   for key in ("final_rrmse", "transmittance_rrmse", "inscatter_rrmse", "inscatter_mean_rel_err")]
         rows.append("<tr>" + "".join(cells) + "</tr>")
-    floor = result.composite_floor or {}
-    note = ('<p class="small">The table above scores the final image on every pixel it covers. Composite floor '
-            "of this Case: the reference's own surface·transmittance + inscatter against its radiance on the "
-            f"surfaces, rrmse {_metric_cell(floor, 'rrmse')}.</p>")
+    floor = ("Composite floor of this Case: the reference's own surface·transmittance + inscatter against its "
+             f"radiance on the surfaces, rrmse {_metric_cell(result.composite_floor or {}, 'rrmse')}.")
     if not rows:
-        return note
-    return ('<table class="board aerial-terms"><thead><tr>' + head + "</tr></thead><tbody>" + "".join(rows)
-            + "</tbody></table>" + note)
+        return f'<p class="small">{floor}</p>'
+    return ('<table class="board sortable aerial-terms"><caption>On the surface pixels only: the final image and '
+            "the aerial perspective's two terms</caption><thead><tr>" + head + "</tr></thead><tbody>"
+            + "".join(rows) + '</tbody></table><p class="small">The first table scores the final image on every '
+            "pixel it covers, sky included where the model draws one; this one only the surface pixels, where an "
+            f"engine composites the terms (the aerial leaderboard's final_*). {floor}</p>")
 
 
 def _metric_cell(metrics: dict[str, Any], key: str) -> str:
@@ -456,13 +538,15 @@ def _metrics_table(result, order: list[str]) -> str:
         model = result.models[name]
         metrics = model.metrics or {}
         cells = [f"<td>{escape(str(name))}</td>"]
-        cells += [f'<td class="num">{_metric_cell(metrics, metric)}</td>' for metric in MAIN_METRICS]
-        cells.append(f'<td class="num">{_number(model.seconds)}</td>')
+        cells += [_num_td(metrics.get(metric), _metric_cell(metrics, metric)) for metric in MAIN_METRICS]
+        cells.append(_num_td(model.seconds, _number(model.seconds)))
         rows.append("<tr>" + "".join(cells) + "</tr>")
         details.append(f"<details><summary>all metrics of {escape(str(name))}</summary>"
                        f"{_all_metrics(metrics)}</details>")
-    return ('<table class="board"><thead><tr>' + head + "</tr></thead><tbody>" + "".join(rows)
-            + "</tbody></table>" + "".join(details))
+    caption = ("Over the whole image: the final image on every pixel it scores (surfaces and sky, see below)"
+               if result.aerial is not None else "Over the sky pixels scored")
+    return (f'<table class="board sortable"><caption>{caption}</caption><thead><tr>' + head + "</tr></thead><tbody>"
+            + "".join(rows) + "</tbody></table>" + "".join(details))
 
 
 def _all_metrics(metrics: dict[str, Any]) -> str:
@@ -472,8 +556,7 @@ def _all_metrics(metrics: dict[str, Any]) -> str:
         if isinstance(value, dict):
             items.append(f"<li>{escape(str(key))}: {_all_metrics(value)}</li>")
         else:
-            shown = _number(value) if number(value) is not None else escape(str(value))
-            items.append(f"<li>{escape(str(key))}: {shown}</li>")
+            items.append(f"<li>{escape(str(key))}: {_text(value)}</li>")
     return '<ul class="small">' + "".join(items) + "</ul>"
 
 
@@ -519,8 +602,32 @@ def _img(png: bytes, alt: str, css_class: str) -> str:
 
 
 def _number(value: Any) -> str:
-    value = number(value)
-    return "—" if value is None else f"{value:.4g}"
+    """``value`` for the page: an integer whole, another number to 3 significant digits without
+    an exponent from 0.001 to 10⁶ (5.877978 → "5.88", 1234.5 → "1230"), "—" for none."""
+    finite = number(value)
+    if finite is None:
+        return "—"
+    if isinstance(value, (int, np.integer)):
+        return str(int(value))
+    return f"{float(f'{finite:.3g}'):g}"
+
+
+def _text(value: Any) -> str:
+    """A number as :func:`_number`, anything else escaped (HTML)."""
+    return _number(value) if number(value) is not None else escape(str(value))
+
+
+def _num_td(value: Any, html: str) -> str:
+    """A numeric table cell showing ``html``, sorted by ``value`` ("" when it has none: sorts last)."""
+    finite = number(value)
+    return f'<td class="num" data-value="{"" if finite is None else repr(finite)}">{html}</td>'
+
+
+def _name_td(name: str, descriptions: dict[str, str]) -> str:
+    """A model's name cell, its description as the tooltip when known."""
+    description = descriptions.get(name)
+    title = f' title="{escape(description)}"' if description else ""
+    return f"<td{title}>{escape(name)}</td>"
 
 
 def _value(value: Any, not_significant: bool) -> str:

@@ -20,9 +20,10 @@ from typing import Any
 
 import numpy as np
 
-from skyref.atmosphere.models.base import SUN
+from skyref.atmosphere.models.base import AERIAL, SKY, SUN
 from skyref.errors import InputError
 from skyref.files import write_json
+from skyref.scenes.gbuffer import GBUFFER_SUFFIX, write_gbuffer
 from skyref.scenes.job import cluster_client
 from skyref.scenes.reference import read_exr
 from skyref.scenes.render import DEFAULT_INTEGRATOR
@@ -63,12 +64,29 @@ def check_engine_folder(folder: str | os.PathLike, case_ids: list[str], field: s
     return path
 
 
-class _EngineImages:
-    """A folder of engine images scored as a model named after the folder."""
+def checked_engine_name(folder: Path, name: str | None, models: list[Any]) -> str:
+    """The name the engine images in ``folder`` are scored under: ``name`` (``--engine-name``), else
+    the folder's name. InputError if it is empty or is the name of a model scored with them (one row
+    would replace the other; give the engine a stable ``--engine-name`` so that renaming the folder
+    keeps its baseline entries)."""
+    field = "--model-images" if name is None else "--engine-name"
+    name = (folder.name or "engine") if name is None else name
+    if not name.strip():
+        raise InputError("--engine-name", name, "must not be empty")
+    if name in {model.name for model in models}:
+        remedy = "rename the folder or give --engine-name" if field == "--model-images" else "choose another"
+        raise InputError(field, name, f"is the engine's name and the name of a model scored with it: {remedy}")
+    return name
 
-    def __init__(self, folder: Path):
+
+class _EngineImages:
+    """A folder of engine images scored as a model named ``name``."""
+
+    def __init__(self, folder: Path, name: str):
         self.folder = folder
-        self.name = folder.name or "engine"
+        self.name = name
+        self.description = f"an engine's images from {folder}, scored on each Case it has an image for"
+        self.capabilities = frozenset({SKY, AERIAL})
 
     def result(self, result: CaseResult) -> ModelResult:
         image = engine_image(self.folder, result.case_id)
@@ -155,18 +173,22 @@ def run_suite(cases: list[SuiteCase], out: str | os.PathLike, models: list[Any],
               progress: Callable[[str, str], None] | None = None, scheduler: Any = None,
               sun_models: list[Any] | None = None, validation: dict[str, Any] | None = None,
               deterministic: bool = True,
-              pass_progress: Callable[[str, int, int], None] | None = None) -> list[CaseResult]:
+              pass_progress: Callable[[str, int, int], None] | None = None,
+              engine_name: str | None = None) -> list[CaseResult]:
     """Score ``models`` on every Case; write ``scores.json`` and ``report.html`` into ``out``;
     ``progress(case_id, what)`` after each Case ("cached", "rendered" or "extended"); missing
     references rendered on the ``scheduler``'s cluster when one is given. ``sun_models`` are scored
     on the sunlight Cases (default: those of ``models`` with the sun capability). ``validation``: a
     ``validation.json`` document of ``skyref validate``, for the report's section. ``deterministic``
     False renders the references missing here on every Dr.Jit thread (``ReferenceCache``).
-    ``pass_progress(case_id, done, total)`` after each pass of a reference rendered here."""
+    ``pass_progress(case_id, done, total)`` after each pass of a reference rendered here. The engine's
+    ``images`` are scored under ``engine_name`` (default: their folder's name)."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     cache = ReferenceCache(out / "references", deterministic)
-    engine = _EngineImages(images) if images else None
+    engine = _EngineImages(images, checked_engine_name(images, engine_name, models)) if images else None
+    sunlight = sunlight_scores([c.case for c in cases], [m for m in models if SUN in m.capabilities]
+                               if sun_models is None else sun_models)
     on_cluster = render_on_cluster(cases, cache, scheduler) if scheduler is not None else {}
     results = []
     for suite_case in cases:
@@ -180,21 +202,23 @@ def run_suite(cases: list[SuiteCase], out: str | os.PathLike, models: list[Any],
         results.append(result)
         if progress:
             progress(suite_case.case_id, what)
-    sunlight = sunlight_scores(results, [m for m in models if SUN in m.capabilities] if sun_models is None
-                               else sun_models)
+    sunlight = sunlight(results)
     write_json(out / "scores.json", {**suite_scores(results), "sunlight": sunlight})
-    write_report(out / "report.html", results, sunlight=sunlight, validation=validation)
+    write_report(out / "report.html", results, sunlight=sunlight, validation=validation,
+                 models=[*models, *([engine] if engine else []), *(sun_models or [])])
     return results
 
 
 def export_cases(cases: list[SuiteCase], folder: str | os.PathLike) -> list[Path]:
-    """Write each Case as ``<case id>.json`` (camera, sun, observer, atmosphere, mode, units):
-    what an engine needs to render the same images."""
+    """Write each Case as ``<case id>.json`` (camera, sun, observer, atmosphere, mode, units) and its
+    G-buffer ``<case id>.gbuffer.exr`` (per-pixel directions; an aerial Case's depth, normals and
+    albedos: ``scenes.gbuffer``): what an engine needs to render the same images. Returns the JSON paths."""
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     paths = []
     for suite_case in cases:
         path = folder / f"{suite_case.case_id}.json"
         write_json(path, {"id": suite_case.case_id, **suite_case.case.to_dict()})
+        write_gbuffer(folder / f"{suite_case.case_id}{GBUFFER_SUFFIX}", suite_case.case_id, suite_case.case)
         paths.append(path)
     return paths

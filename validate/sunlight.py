@@ -36,6 +36,7 @@ Values are in JSON form (lists, None where not finite), as ``scores.json`` store
 
 import json
 import math
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -183,9 +184,10 @@ def horizontal_irradiance_scores(results: list[Any]) -> list[dict[str, Any]]:
     return entries
 
 
-def sunlight_scores(results: list[Any], models: list[Any]) -> dict[str, Any]:
-    """The "sunlight" entry of ``scores.json``: {"direct_sun": ``direct_sun_scores`` of ``models`` over
-    the atmospheres and modes of the Cases of ``results``, "horizontal_irradiance":
-    ``horizontal_irradiance_scores(results)``}."""
-    return {"direct_sun": direct_sun_scores(models, sunlight_groups([r.case for r in results])),
-            "horizontal_irradiance": horizontal_irradiance_scores(results)}
+def sunlight_scores(cases: list[Any], models: list[Any]) -> Callable[[list[Any]], dict[str, Any]]:
+    """The "sunlight" entry of ``scores.json`` in two steps: ``direct_sun_scores`` of ``models`` over the
+    atmospheres and modes of ``cases`` now (they need no reference: a sun model that fails, fails
+    before any render), and a function that, given the suite's results, returns {"direct_sun": those
+    scores, "horizontal_irradiance": ``horizontal_irradiance_scores(results)``}."""
+    direct = direct_sun_scores(models, sunlight_groups(cases))
+    return lambda results: {"direct_sun": direct, "horizontal_irradiance": horizontal_irradiance_scores(results)}

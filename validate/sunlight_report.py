@@ -80,10 +80,10 @@ def transmittance_plot(direct: dict[str, Any], atmosphere: str, names: Sequence[
         for i, name in enumerate(names):
             scores = group["models"][name]
             style = plots.model_style(i)
-            top.plot(elevations, _series(scores["values"], PLOTTED_CHANNEL), marker="o", markersize=3,
+            top.plot(elevations, _series(scores["values"], PLOTTED_CHANNEL), markersize=3,
                      linewidth=1.2, label=plots.plot_label(name), zorder=2, **style)
             bottom.plot(elevations, np.clip(100 * _series(scores["relative_error"], PLOTTED_CHANNEL),
-                                            *ERROR_LIMITS_PERCENT), marker="o", markersize=3, linewidth=1.2, **style)
+                                            *ERROR_LIMITS_PERCENT), markersize=3, linewidth=1.2, **style)
         top.set_yscale("log")
         top.set_title(f"observer {group['observer_altitude_m']:g} m", fontsize=9)
         bottom.set_yscale("symlog", linthresh=1.0)

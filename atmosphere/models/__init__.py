@@ -3,7 +3,8 @@
 Built-in models are listed by import path so that nothing heavy (Mitsuba, for the
 Hosek–Wilkie adapter in ``skyref.plugins``) is imported until a model is used. A
 user's model is any object with the interface of ``base.SkyModel``: register it
-with ``register(model)`` or name it as ``package.module:attribute``. Either way it is checked
+with ``register(model)`` or name it as ``package.module:attribute`` (a module on ``sys.path``) or
+``path/to/file.py:attribute``. Either way it is checked
 (``base.check_model``) before any work, and names are unique: ``register`` refuses a built-in's
 name or one already registered for another object, and ``unique_models`` refuses two models of
 one name scored together (one would silently replace the other's row). A model imported by its
@@ -11,11 +12,16 @@ path may carry a built-in's name when scored without that built-in (a changed co
 against a baseline of the original, the regression recipe).
 """
 
+import hashlib
 import importlib
+import importlib.util
+import sys
+from pathlib import Path
+from types import ModuleType
 from typing import Any
 
 from skyref.atmosphere.models.base import check_model, model_name
-from skyref.errors import InputError
+from skyref.errors import InputError, one_line
 
 #: name → "module:attribute" of the built-in models.
 BUILT_IN = {
@@ -52,11 +58,39 @@ def register(model: Any) -> None:
 
 
 def _imported(path: str) -> Any:
-    module, _, attribute = path.partition(":")
+    """The attribute named by ``package.module:attribute`` (the module on ``sys.path``) or by
+    ``path/to/file.py:attribute`` (a Python file, relative to the working directory or absolute)."""
+    module, _, attribute = path.rpartition(":")
+    if not module or not attribute:
+        raise InputError("model", path, "must be package.module:attribute or path/to/file.py:attribute")
     try:
-        return getattr(importlib.import_module(module), attribute)
+        return getattr(_module_file(module, path) if module.endswith(".py") else importlib.import_module(module),
+                       attribute)
     except (ImportError, AttributeError) as error:
-        raise InputError("model", path, f"cannot be imported ({error})") from None
+        raise InputError("model", path, f"cannot be imported ({one_line(error)})") from None
+    except Exception as error:  # the module itself raised while it was executed
+        raise InputError("model", path, f"its module raised {type(error).__name__} on import: "
+                                        f"{one_line(error)}") from None
+
+
+def _module_file(file: str, path: str) -> ModuleType:
+    """The Python file ``file`` imported as a module named after its resolved path (so that
+    importing the same file twice gives the same module and the same model objects)."""
+    resolved = Path(file).expanduser().resolve()
+    if not resolved.is_file():
+        raise InputError("model", path, f"no such Python file {file} (relative to {Path.cwd()})")
+    name = f"skyref_user_model_{hashlib.sha256(str(resolved).encode()).hexdigest()[:16]}"
+    if name in sys.modules:
+        return sys.modules[name]
+    spec = importlib.util.spec_from_file_location(name, resolved)
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[name] = module
+    try:
+        spec.loader.exec_module(module)
+    except BaseException:
+        del sys.modules[name]
+        raise
+    return module
 
 
 def model_names() -> list[str]:
@@ -72,7 +106,10 @@ def get_model(name: str) -> Any:
         return _imported(BUILT_IN[name])
     if ":" in name:  # not registered: it must not shadow a built-in model of the same name
         return check_model(_imported(name), name)
-    raise InputError("model", name, f"unknown (models: {', '.join(model_names())})")
+    if name.endswith(".py"):
+        raise InputError("model", name, f"names a file, not the model in it: give {name}:ATTRIBUTE")
+    raise InputError("model", name, f"unknown (models: {', '.join(model_names())}; or package.module:attribute, "
+                                    "path/to/file.py:attribute)")
 
 
 def unique_models(models: list[Any], source: str = "--model") -> list[Any]:

@@ -51,6 +51,8 @@ CAPABILITIES = (SKY, AERIAL, SUN)
 
 #: The method a model with each capability must have.
 METHODS = {SKY: "sky_radiance", AERIAL: "aerial_perspective", SUN: "sun_transmittance"}
+#: What a model without each capability lacks, for its not-covered reason (``lacking``).
+LACKING = {SKY: "draws no sky", AERIAL: "no aerial perspective", SUN: "no sun transmittance"}
 
 NEGATIVE_TOLERANCE = 1.0e-4
 """Spectral mode: a radiance is negative when its X, Y or Z < −this × (|R| + |G| + |B|)."""
@@ -169,6 +171,13 @@ def check_model(model: Any, source: str) -> Any:
     if getattr(model, "needs_reference", False) and not callable(getattr(model, "fitted_to", None)):
         raise InputError("model", source, "needs_reference but has no fitted_to method")
     return model
+
+
+def lacking(model: Any, capability: str) -> str | None:
+    """The reason a model without ``capability`` does not cover a Case that needs it (None if it has it)."""
+    if capability in model.capabilities:
+        return None
+    return f"{LACKING[capability]} (capabilities: {', '.join(sorted(model.capabilities))})"
 
 
 def model_name(model: Any) -> str:

@@ -5,6 +5,7 @@ Tiny Cases (a few ``directions`` pixels), a few samples per pass: each pass is m
 
 import math
 import os
+import shutil
 import signal
 import subprocess
 import sys
@@ -16,8 +17,9 @@ import pytest
 from skyref.atmosphere import load_atmosphere
 from skyref.errors import InputError
 from skyref.scenes.case import Case, sun_direction
-from skyref.scenes.job import (MIN_PASSES, JobProgress, PassJob, load_passes, merge_passes, pass_path,
-                               relative_error, render_job, render_pass)
+import skyref.scenes.job as job_module
+from skyref.scenes.job import (MIN_PASSES, JobConflict, JobProgress, PassJob, finished_passes, load_passes,
+                               merge_passes, pass_path, relative_error, render_job, render_pass)
 from skyref.scenes.render import render_case
 
 EARTH = load_atmosphere("earth-bruneton")
@@ -147,19 +149,96 @@ def test_target_error_converges_and_refines(tmp_path):
     assert_same(fine, render_job(CASE, tmp_path / "job", seed=7, spp=spp, pass_spp=36, integrator="volpathmis"))
 
 
-def test_job_folder_of_another_job_or_plan_is_refused(tmp_path):
-    render_job(CASE, tmp_path / "job", seed=1, spp=16, pass_spp=4)
-    with pytest.raises(InputError, match="another job"):
-        render_job(CASE, tmp_path / "job", seed=2, spp=16, pass_spp=4)
-    with pytest.raises(InputError, match="plan"):
-        render_job(CASE, tmp_path / "job", seed=1, spp=24, pass_spp=8)
+def test_job_folder_of_another_job_or_plan_is_refused_in_one_line_with_the_remedy(tmp_path):
+    job = tmp_path / "job"
+    render_job(CASE, job, seed=1, spp=16, pass_spp=4)
+
+    def refused(pattern: str, **request) -> str:
+        with pytest.raises(JobConflict, match=pattern) as error:
+            render_job(request.pop("case", CASE), job, **request)
+        assert "\n" not in str(error.value) and isinstance(error.value, InputError)
+        return str(error.value)
+
+    message = refused("another job", seed=2, spp=16, pass_spp=4)
+    assert message == (f"job folder = {str(job)!r}: holds another job (its seed is 1, this run's 2): use another job "
+                       "folder (--job), delete it, or rerun with the settings it holds")
+    assert "its Case differs in sun; its integrator is 'fast', this run's 'volpathmis'" in \
+        refused("another job", case=Case(EARTH, math.radians(20.0), camera=CASE.camera), seed=1, spp=16, pass_spp=4,
+                integrator="volpathmis")
+    message = refused("plan", seed=1, spp=24, pass_spp=8)
+    assert message == (f"job folder = {str(job)!r}: its passes are of 4 spp, but this run's plan (spp=24, "
+                       "pass_spp=8) has passes of 6: rerun with --spp 16 --pass-spp 4 (its passes), use another "
+                       "job folder (--job) or delete it")
+    render_job(CASE, job, seed=1, spp=16, pass_spp=4)  # the remedy works
+    # A pass of another job (here: of seed 2) in the folder.
+    render_job(CASE, tmp_path / "other", seed=2, spp=16, pass_spp=4)
+    shutil.copy(pass_path(tmp_path / "other", 3), pass_path(job, 3))
+    assert refused("pass file", seed=1, spp=16, pass_spp=4) == (
+        f"pass file = {str(pass_path(job, 3))!r}: is pass 3 of Mitsuba seed 131075, not of this job: delete it (that "
+        "pass is rendered again) or use another job folder (--job)")
     with pytest.raises(InputError):
-        render_job(CASE, tmp_path / "job", seed=1)
+        render_job(CASE, job, seed=1)
     with pytest.raises(InputError):
-        render_job(CASE, tmp_path / "job", seed=1, target_error=0.0)
+        render_job(CASE, job, seed=1, target_error=0.0)
     with pytest.raises(InputError, match="spp"):
         render_job(CASE, tmp_path / "bad", seed=1, spp=2)
     assert not (tmp_path / "bad").exists()  # nothing written for a bad request
+    (tmp_path / "file").write_text("")
+    with pytest.raises(InputError, match="is a file, not a job folder"):
+        render_job(CASE, tmp_path / "file", spp=16)
+
+
+def _no_scheduler(monkeypatch, job):
+    monkeypatch.setattr(job_module, "SCHEDULER_TIMEOUT", 0.5)
+    return render_job(CASE, job, spp=16, pass_spp=4, scheduler="tcp://127.0.0.1:9")
+
+
+def _failing_pass(error: BaseException):
+    """A run whose first pass raises ``error``."""
+    def fail(pass_job):
+        raise error
+
+    def run(monkeypatch, job):
+        monkeypatch.setattr(job_module, "render_pass", fail)
+        return render_job(CASE, job, spp=16, pass_spp=4)
+    return run
+
+
+@pytest.mark.parametrize("run, error", [
+    (_failing_pass(RuntimeError("plugin crashed")), RuntimeError),   # a model or plugin that raises
+    (_failing_pass(InputError("x", 1, "bad")), InputError),            # bad input found while rendering
+    (_failing_pass(KeyboardInterrupt()), KeyboardInterrupt),           # Ctrl-C before the first pass
+    (_no_scheduler, InputError),                                       # no cluster at the address
+])
+def test_a_run_that_saves_no_pass_leaves_no_job_folder_it_made(run, error, tmp_path, monkeypatch):
+    with pytest.raises(error):
+        run(monkeypatch, tmp_path / "new" / "job")
+    assert list((tmp_path / "new").iterdir()) == []
+    (tmp_path / "mine").mkdir()  # a folder that was there before is kept, and so are passes
+    with pytest.raises(error):
+        run(monkeypatch, tmp_path / "mine")
+    assert sorted(p.name for p in (tmp_path / "mine").iterdir()) == [".lock", "job.json"]
+
+
+def test_a_failure_after_a_pass_keeps_the_folder_and_its_passes(tmp_path, monkeypatch):
+    def fail_on_the_second(pass_job):
+        if pass_job.index == 1:
+            raise RuntimeError("plugin crashed")
+        return render_pass(pass_job)
+
+    monkeypatch.setattr(job_module, "render_pass", fail_on_the_second)
+    with pytest.raises(RuntimeError):
+        render_job(CASE, tmp_path / "job", spp=16, pass_spp=4)
+    assert finished_passes(tmp_path / "job") == [0] and finished_passes(tmp_path / "none") == []
+
+
+def test_a_job_that_continues_an_earlier_render_uses_the_next_pass_seeds(tmp_path):
+    job = render_job(CASE, tmp_path / "job", seed=3, spp=16, pass_spp=4, first_pass=4)
+    assert_same(job, render_case(CASE, 16, seed=3, pass_spp=4, first_pass=4))
+    assert int(np.load(pass_path(tmp_path / "job", 0))["seed"]) == 3 * 65536 + 4
+    assert len(load_passes(tmp_path / "job", 3, first_pass=4)) == 4
+    with pytest.raises(JobConflict, match="its first_pass is 4, this run's 8"):
+        render_job(CASE, tmp_path / "job", seed=3, spp=16, pass_spp=4, first_pass=8)
 
 
 @pytest.mark.parametrize("seed", [65536, -1])

@@ -15,7 +15,7 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-import skyref.validate.cache as cache_module
+import skyref.scenes.suite as suite_module
 import skyref.validate.suite as runner_module
 from skyref.atmosphere.models import get_model
 from skyref.atmosphere.models.base import AERIAL, aerial_in_mode, mode_radiance
@@ -23,7 +23,9 @@ from skyref.atmosphere.presets import load_atmosphere
 from skyref.cli import main
 from skyref.scenes.aerial import LADDER_ALBEDOS, LADDER_DISTANCES, ladder_panels, panel_index
 from skyref.scenes.case import Case
+from skyref.scenes.gbuffer import gbuffer
 from skyref.scenes.projection import pixel_directions
+from skyref.scenes.reference import read_exr
 from skyref.scenes.suite import QUICK_AERIAL_SIZE, quick_suite, standard_suite
 from skyref.validate.aerial import (PANEL_DEPTH_TOLERANCE, TERMS, AerialReference, aerial_case, column_means,
                                     column_stderr, ladder_columns)
@@ -218,11 +220,8 @@ def test_the_suites_aerial_cases():
     assert (quick[0].case.camera["width"], quick[0].case.camera["height"]) == QUICK_AERIAL_SIZE
 
 
-def test_run_suite_writes_the_aerial_scores_from_the_cache(cached, monkeypatch):
-    def no_render(*args, **kwargs):
-        raise AssertionError("a cached reference was rendered again")
-
-    monkeypatch.setattr(cache_module, "render_case", no_render)
+def test_run_suite_writes_the_aerial_scores_from_the_cache(cached, monkeypatch, forbid_renders):
+    forbid_renders(monkeypatch)  # the reference is cached
     monkeypatch.setattr(runner_module, "write_report", lambda path, results, **report: path)
     models = [get_model(name) for name in ("fog-exp", "hoffman-preetham-2002")]
     results = run_suite([dataclasses.replace(CASE, spp=2 * SPP)], cached["out"], models)
@@ -245,3 +244,70 @@ def test_skyref_score_of_an_aerial_reference(cached, tmp_path, capsys):
     scores = strict_json(out.read_text())
     assert "composite_floor" in scores and "aerial" in scores["models"]["fog-exp"]
     assert "aerial perspective" in capsys.readouterr().out
+
+
+# --- the engine route: the exported G-buffer, an engine rendering from it, scored alone --------
+
+def test_the_gbuffer_depth_is_the_references_where_a_pixel_sees_one_panel(cached):
+    """At the pixel centres: equal to the reference's depth AOV (its mean over the pixel) on the panels,
+    below it on the ground (distance is convex in the view angle there), infinite on the same sky."""
+    g = gbuffer(CASE.case)
+    depth, reference = g["depth.Z"], cached["extended"].channels["depth.Z"]
+    panels = panel_index(ladder_panels(CASE.case), pixel_directions(CASE.case.camera)[0])
+    whole = ladder_columns(CASE.case, pixel_directions(CASE.case.camera)[0], reference) >= 0
+    assert whole.sum() > 100
+    relative = np.abs(reference[whole] / depth[whole] - 1)
+    assert np.median(relative) < 1e-4 and relative.max() < PANEL_DEPTH_TOLERANCE  # a few pixels touch a foot
+    assert np.allclose(g["albedo.G"][whole], np.array(LADDER_ALBEDOS * len(LADDER_DISTANCES))[panels[whole]])
+    assert (np.isinf(depth) == np.isinf(reference)).mean() > 0.9
+    ground = np.isfinite(depth) & (panels < 0)
+    assert ground.sum() > 100 and (reference[ground] >= depth[ground]).all()
+    assert np.allclose(g["albedo.R"][ground], CASE.case.atmosphere.ground_albedo)
+    normal = np.stack([g[f"normal.{c}"] for c in "XYZ"], axis=-1)
+    direction = np.stack([g[f"direction.{c}"] for c in "XYZ"], axis=-1)
+    assert np.allclose(np.linalg.norm(normal[np.isfinite(depth)], axis=-1), 1.0, atol=1e-6)
+    assert (np.sum(normal * direction, axis=-1)[np.isfinite(depth)] < 0).all()  # facing the camera
+
+
+def gbuffer_engine(case_json: dict, buffers: dict) -> np.ndarray:
+    """'An engine' that renders an exported aerial Case from its JSON and G-buffer alone: Nishita's sky
+    on the sky pixels; on the surfaces, Lambertian shading (the sun attenuated to the observer, sky light
+    from Nishita's zenith radiance) seen through Nishita's aerial perspective."""
+    case = Case.from_dict(case_json)
+    nishita = get_model("nishita-1993")
+    direction, normal = (np.stack([buffers[f"{name}.{c}"] for c in "XYZ"], axis=-1) for name in ("direction", "normal"))
+    albedo, depth = np.stack([buffers[f"albedo.{c}"] for c in "RGB"], axis=-1), buffers["depth.Z"]
+    image = np.zeros(direction.shape)
+    sky, surface = ~np.isfinite(depth), np.isfinite(depth)
+    image[sky] = nishita.sky_radiance(case, direction[sky])
+    zenith = nishita.sky_radiance(case, np.array([[0.0, 0.0, 1.0]]))[0]
+    lit = nishita.sun_transmittance(case) * np.clip(normal[surface] @ case.sun_direction, 0.0, None)[:, None]
+    shaded = albedo[surface] / np.pi * (lit + np.pi * zenith * (1 + normal[surface][:, 2:3]) / 2)
+    transmittance, inscatter = nishita.aerial_perspective(case, direction[surface], depth[surface])
+    image[surface] = shaded * transmittance + inscatter
+    return image
+
+
+def test_an_engine_is_scored_alone_on_the_aerial_case_from_its_exported_gbuffer(cached, tmp_path, monkeypatch,
+                                                                                   write_engine_exr, forbid_renders):
+    """``--export-cases`` → the engine renders from the JSON and the G-buffer → ``skyref suite
+    --no-builtin --model-images DIR --engine-name NAME``: the engine is the only model, covered, close
+    on the surfaces; the same image mirrored (a G-buffer read the wrong way round) scores far worse."""
+    quick = dataclasses.replace(CASE, spp=2 * SPP)
+    forbid_renders(monkeypatch)  # the reference is cached
+    monkeypatch.setattr(runner_module, "write_report", lambda path, results, **report: path)
+    monkeypatch.setattr(suite_module, "quick_suite", lambda: [quick])
+    assert main(["suite", "--quick", "--export-cases", str(tmp_path / "cases")]) == 0
+    case_json = json.loads((tmp_path / "cases" / f"{CASE.case_id}.json").read_text())
+    buffers, _ = read_exr(tmp_path / "cases" / f"{CASE.case_id}.gbuffer.exr", "G-buffer")
+    image = gbuffer_engine(case_json, buffers)
+    surfaces = {}
+    for name, engine_image in (("good", image), ("mirrored", image[:, ::-1])):
+        (tmp_path / name).mkdir()
+        write_engine_exr(tmp_path / name / f"{CASE.case_id}.exr", engine_image)
+        assert main(["suite", "--quick", "--quiet", "--out", str(cached["out"]), "--no-builtin",
+                     "--model-images", str(tmp_path / name), "--engine-name", "my-engine"]) == 0
+        scores = strict_json((cached["out"] / "scores.json").read_text())
+        assert list(scores["cases"][0]["models"]) == ["my-engine"]
+        surfaces[name] = scores["cases"][0]["models"]["my-engine"]["metrics"]["by_mask"]["surfaces"]["rrmse"]
+    assert surfaces["good"] < 0.3 and surfaces["mirrored"] > 3 * surfaces["good"]

@@ -1,8 +1,8 @@
 """The reference cache: keyed by content (not spp), reused, extended with more samples, safe
 against interruption and against two concurrent runs.
 
-Tiny: one 16×8 latlong Case at 16 spp, extended to 40 spp; everything else uses a fake
-renderer (the cache's behaviour, not Mitsuba's, is under test here).
+Tiny: one 16×8 latlong Case at 16 spp, extended to 40 spp, the same interrupted and resumed;
+everything else uses a fake renderer (the cache's behaviour, not Mitsuba's, is under test here).
 """
 
 import json
@@ -19,9 +19,11 @@ import pytest
 import skyref.validate.cache as cache_module
 from skyref.scenes.case import Case
 from skyref.scenes.reference import read_reference
-from skyref.scenes.render import Rendered, combined, pass_plan, pass_seed, render_case
+from skyref.scenes.job import finished_passes
+from skyref.scenes.render import (DEFAULT_INTEGRATOR, Rendered, combined, pass_plan, pass_seed, relative_error,
+                                  render_case)
 from skyref.scenes.suite import suite_case
-from skyref.validate.cache import ReferenceCache, cache_key, rendered_from
+from skyref.validate.cache import ReferenceCache, cache_key, kept_passes, render_missing, rendered_from
 
 FIRST_SPP, TOTAL_SPP = 16, 40  # extension: 24 more spp, so the two parts weigh 0.4 and 0.6
 
@@ -33,19 +35,31 @@ def tiny(sun: float = 20.0, **changes) -> Case:
     return suite_case(**spec).case
 
 
-def fake_renderer(calls: list, value: float = 0.5):
-    """A stand-in for ``render_case`` that records its calls and returns a flat image."""
+def fake_render(calls: list, case, spp, integrator, max_depth, seed, first_pass, aovs, deterministic) -> Rendered:
+    """A flat image of 0.5, the call recorded in ``calls``."""
+    calls.append({"spp": spp, "seed": seed, "first_pass": first_pass, "integrator": integrator,
+                  "max_depth": max_depth, "aovs": aovs, "deterministic": deterministic})
+    shape = (case.camera["height"], case.camera["width"], 3)
+    return Rendered(np.full(shape, 0.5), np.full(shape, 0.01), None,
+                    {"integrator": integrator, "spp": spp, "passes": pass_plan(spp), "seed": seed,
+                     "max_depth": max_depth, "seconds": 0.0})
 
-    def render(case, spp, integrator="volpathmis", max_depth=-1, seed=0, pass_spp=64, progress=None,
-               first_pass=0, aovs=False, deterministic=True):
-        calls.append({"spp": spp, "seed": seed, "first_pass": first_pass, "integrator": integrator,
-                      "max_depth": max_depth, "aovs": aovs, "deterministic": deterministic})
-        shape = (case.camera["height"], case.camera["width"], 3)
-        plan = pass_plan(spp)
-        return Rendered(np.full(shape, value), np.full(shape, 0.01), None,
-                        {"integrator": integrator, "spp": spp, "passes": plan, "seed": seed,
-                         "max_depth": max_depth, "seconds": 0.0})
-    return render
+
+@pytest.fixture
+def calls(monkeypatch) -> list:
+    """The renders asked for: ``render_job`` (the cache's renders here) and ``render_case`` (on a
+    cluster: ``render_missing``) replaced by ``fake_render``."""
+    made = []
+
+    def job(case, job_dir, integrator, max_depth, seed, spp, first_pass, aovs, deterministic, progress):
+        return fake_render(made, case, spp, integrator, max_depth, seed, first_pass, aovs, deterministic)
+
+    def whole(case, spp, integrator, max_depth, seed, first_pass, aovs, deterministic=True):
+        return fake_render(made, case, spp, integrator, max_depth, seed, first_pass, aovs, deterministic)
+
+    monkeypatch.setattr(cache_module, "render_job", job)
+    monkeypatch.setattr(cache_module, "render_case", whole)
+    return made
 
 
 def exr_files(folder: Path) -> list[str]:
@@ -61,19 +75,19 @@ def extended(tmp_path_factory):
     cache = ReferenceCache(folder)
     case = tiny()
     calls = []
+    original = cache_module.render_job
 
     def spy(*args, **kwargs):
         calls.append((args, kwargs))
-        return render_case(*args, **kwargs)
+        return original(*args, **kwargs)
 
-    original = cache_module.render_case
-    cache_module.render_case = spy
+    cache_module.render_job = spy
     try:
         first, first_what = cache.reference(case, FIRST_SPP)
         first_copy = read_reference(first.path)  # before the extension replaces the file
         second, second_what = cache.reference(case, TOTAL_SPP)
     finally:
-        cache_module.render_case = original
+        cache_module.render_job = original
     return {"folder": folder, "cache": cache, "case": case, "calls": calls, "first": first_copy,
             "first_what": first_what, "second": second, "second_what": second_what}
 
@@ -86,7 +100,7 @@ def test_first_request_renders_and_the_same_request_is_cached(extended, monkeypa
     def no_render(*args, **kwargs):
         raise AssertionError("a cached reference was rendered again")
 
-    monkeypatch.setattr(cache_module, "render_case", no_render)
+    monkeypatch.setattr(cache_module, "render_job", no_render)
     for spp in (TOTAL_SPP, FIRST_SPP, 8):  # as many samples or fewer: reused as is
         again, what = extended["cache"].reference(tiny(), spp)  # an equal Case, another object
         assert what == "cached"
@@ -108,9 +122,7 @@ def test_the_key_is_the_content_without_the_sample_count():
                 cache_key(case, "volpathmis", -1, 1)}) == 10
 
 
-def test_a_different_case_gets_its_own_file(tmp_path, monkeypatch):
-    calls = []
-    monkeypatch.setattr(cache_module, "render_case", fake_renderer(calls))
+def test_a_different_case_gets_its_own_file(tmp_path, calls):
     cache = ReferenceCache(tmp_path)
     a, what_a = cache.reference(tiny(sun=20.0), 16)
     b, what_b = cache.reference(tiny(sun=40.0), 16)
@@ -125,9 +137,10 @@ def test_more_samples_extend_with_continuing_passes(extended):
     assert extended["second_what"] == "extended"
     (args1, kwargs1), (args2, kwargs2) = [(list(a), k) for a, k in extended["calls"]]
     assert len(extended["calls"]) == 2
-    # render_case(case, spp, integrator, max_depth, seed, progress=..., first_pass=...)
-    assert args1[1] == FIRST_SPP and args1[4] == 0 and kwargs1.get("first_pass", 0) == 0
-    assert args2[1] == TOTAL_SPP - FIRST_SPP and args2[4] == 0  # only the missing samples, same seed
+    # render_job(case, job_dir, integrator, max_depth, seed, spp=..., first_pass=..., ...)
+    assert kwargs1["spp"] == FIRST_SPP and args1[4] == 0 and kwargs1["first_pass"] == 0
+    assert kwargs2["spp"] == TOTAL_SPP - FIRST_SPP and args2[4] == 0  # only the missing samples, same seed
+    assert args1[1] == args2[1] == extended["cache"].job_folder(cache_key(extended["case"], DEFAULT_INTEGRATOR, -1, 0))
     first_passes = pass_plan(FIRST_SPP)
     assert kwargs2["first_pass"] == len(first_passes)  # the passes continue after the first render's
     record = extended["second"].render
@@ -143,7 +156,9 @@ def test_the_extended_mean_and_stderr_combine_the_two_renders(extended):
     case = extended["case"]
     one = render_case(case, FIRST_SPP, seed=0)
     two = render_case(case, TOTAL_SPP - FIRST_SPP, seed=0, first_pass=len(pass_plan(FIRST_SPP)))
-    np.testing.assert_allclose(extended["first"].radiance, one.radiance, rtol=1e-6)  # float32 on disk
+    # bitwise what render_case gives (and gave before references were rendered in job folders)
+    np.testing.assert_array_equal(extended["first"].radiance, one.radiance.astype(np.float32))
+    np.testing.assert_array_equal(extended["first"].stderr, one.stderr.astype(np.float32))
     w1, w2 = FIRST_SPP / TOTAL_SPP, (TOTAL_SPP - FIRST_SPP) / TOTAL_SPP
     # the two parts differ (different seeds), so the weighting is actually tested
     assert np.abs(one.radiance - two.radiance).max() > 1e-3 * np.abs(one.radiance).max()
@@ -166,6 +181,25 @@ def test_combined_weights_by_samples():
     np.testing.assert_allclose(c.stderr, math.hypot(0.25 * 0.3, 0.75 * 0.4))
     assert c.record["spp"] == 40 and c.record["passes"] == [5, 5, 10, 10, 10]
     assert c.record["seconds"] == 3.0 and c.record["seed"] == 0
+    # records without wall seconds (cached before they had them): their seconds
+    assert c.record["wall_seconds"] == 3.0 and c.record["target_error"] is None
+    assert c.record["relative_error_p95"] == relative_error(c.radiance, c.stderr)
+
+
+def test_every_route_writes_the_record_of_skyref_render(extended, tmp_path):
+    """Rendered here (``render_job``'s record), extended (``combined``) or on a cluster
+    (``render_case``): the same keys; the wall time summed, the error that of the combined estimate."""
+    first, second = extended["first"].render, extended["second"].render
+    assert set(first) >= {"wall_seconds", "relative_error_p95", "target_error", "seconds", "versions"}
+    assert set(second) == set(first) and second["target_error"] is None
+    assert second["wall_seconds"] > first["wall_seconds"] > 0
+    assert second["relative_error_p95"] == pytest.approx(relative_error(extended["second"].radiance.astype(np.float64),
+                                                                        extended["second"].stderr), rel=1e-4)
+    cluster, case = ReferenceCache(tmp_path), extended["case"]
+    assert cluster.add(case, render_missing(case.to_dict(), FIRST_SPP, DEFAULT_INTEGRATOR, -1, 0, 0)) == "rendered"
+    on_cluster = read_reference(cluster.path(cache_key(case, DEFAULT_INTEGRATOR, -1, 0)))
+    assert set(on_cluster.render) == set(first)
+    np.testing.assert_array_equal(on_cluster.radiance, extended["first"].radiance)  # the same pixels either way
 
 
 def test_rendered_from_round_trips_a_cached_file(extended):
@@ -189,9 +223,7 @@ def _interrupt_replace(monkeypatch):
     monkeypatch.setattr(os, "replace", replace)
 
 
-def test_an_interrupted_write_leaves_no_file_and_the_next_run_renders_cleanly(tmp_path, monkeypatch):
-    calls = []
-    monkeypatch.setattr(cache_module, "render_case", fake_renderer(calls))
+def test_an_interrupted_write_leaves_no_file_and_the_next_run_renders_cleanly(tmp_path, monkeypatch, calls):
     cache = ReferenceCache(tmp_path)
     with monkeypatch.context() as patch:
         _interrupt_replace(patch)
@@ -204,9 +236,7 @@ def test_an_interrupted_write_leaves_no_file_and_the_next_run_renders_cleanly(tm
     assert read_reference(reference.path).render["spp"] == 16
 
 
-def test_an_interrupted_extension_keeps_the_old_reference(tmp_path, monkeypatch):
-    calls = []
-    monkeypatch.setattr(cache_module, "render_case", fake_renderer(calls))
+def test_an_interrupted_extension_keeps_the_old_reference(tmp_path, monkeypatch, calls):
     cache = ReferenceCache(tmp_path)
     old, _ = cache.reference(tiny(), 16)
     with monkeypatch.context() as patch:
@@ -221,16 +251,18 @@ def test_an_interrupted_extension_keeps_the_old_reference(tmp_path, monkeypatch)
 
 
 def test_a_failed_render_leaves_nothing_and_releases_the_lock(tmp_path, monkeypatch):
+    import skyref.scenes.job as job_module
+
     def broken(*args, **kwargs):
         raise RuntimeError("renderer crashed")
 
-    monkeypatch.setattr(cache_module, "render_case", broken)
+    render_pass = job_module.render_pass
+    monkeypatch.setattr(job_module, "render_pass", broken)
     cache = ReferenceCache(tmp_path)
     with pytest.raises(RuntimeError):
         cache.reference(tiny(), 16)
-    assert exr_files(tmp_path) == []
-    calls = []
-    monkeypatch.setattr(cache_module, "render_case", fake_renderer(calls))
+    assert exr_files(tmp_path) == []  # no job folder either: no pass was saved
+    monkeypatch.setattr(job_module, "render_pass", render_pass)
     assert cache.reference(tiny(), 16)[1] == "rendered"  # the lock was released
 
 
@@ -247,8 +279,7 @@ CHILD = textwrap.dedent("""
     folder, marker, barrier, me, other = sys.argv[1:6]
     value = {"a": 0.25, "b": 0.75}[me]
 
-    def render(case, spp, integrator="volpathmis", max_depth=-1, seed=0, pass_spp=64, progress=None,
-               first_pass=0, aovs=False, deterministic=True):
+    def render(case, job_dir, integrator, max_depth, seed, spp, **ignored):
         with open(marker, "a") as handle:
             handle.write(me + "\\n")
         time.sleep(0.5)  # long enough for the other process to ask meanwhile
@@ -257,7 +288,7 @@ CHILD = textwrap.dedent("""
                         {"integrator": integrator, "spp": spp, "passes": pass_plan(spp), "seed": seed,
                          "max_depth": max_depth, "seconds": 0.5})
 
-    cache_module.render_case = render
+    cache_module.render_job = render
     case = suite_case("earth-bruneton", None, 20.0, 2.0, "latlong", "rgb", 16, 16).case
     Path(barrier, me).touch()
     deadline = time.monotonic() + 60
@@ -291,29 +322,68 @@ def test_two_concurrent_runs_render_a_reference_once(tmp_path):
     assert exr_files(folder) == [Path(outputs[0]["path"]).name]
 
 
-def test_a_small_extension_still_extends(tmp_path, monkeypatch):
-    calls = []
-    monkeypatch.setattr(cache_module, "render_case", fake_renderer(calls))
+def test_a_small_extension_still_extends(tmp_path, calls):
     cache = ReferenceCache(tmp_path)
     cache.reference(tiny(), 16)
     reference, what = cache.reference(tiny(), 18)
     assert what == "extended" and reference.render["spp"] >= 18
 
 
-def test_an_aerial_case_is_rendered_with_its_aovs_here_and_on_a_cluster(monkeypatch):
+def test_an_aerial_case_is_rendered_with_its_aovs_here_and_on_a_cluster(tmp_path, calls):
     from skyref.scenes.suite import QUICK_AERIAL, aerial_suite_case
 
-    calls = []
-    monkeypatch.setattr(cache_module, "render_case", fake_renderer(calls))
     case = aerial_suite_case(*QUICK_AERIAL, size=(16, 4), spp=16).case
     cache_module.render_missing(case.to_dict(), 16, "fast", -1, 0, 0)   # what a dask worker runs
     cache_module.render_missing(tiny().to_dict(), 16, "fast", -1, 0, 0)
-    assert [call["aovs"] for call in calls] == [True, False]
+    ReferenceCache(tmp_path).reference(case, 16)
+    ReferenceCache(tmp_path).reference(tiny(), 16)
+    assert [call["aovs"] for call in calls] == [True, False, True, False]
 
 
-def test_references_render_on_one_thread_unless_asked_for_all(tmp_path, monkeypatch):
-    calls = []
-    monkeypatch.setattr(cache_module, "render_case", fake_renderer(calls))
+def test_references_render_on_one_thread_unless_asked_for_all(tmp_path, calls):
     ReferenceCache(tmp_path / "one").reference(tiny(), 16)
     ReferenceCache(tmp_path / "all", deterministic=False).reference(tiny(), 16)
     assert [c["deterministic"] for c in calls] == [True, False]
+
+
+def test_an_interrupted_reference_keeps_its_passes_and_resumes_to_the_same_bits(extended, tmp_path):
+    """Ctrl-C after the first pass of a reference, then of its extension: the finished passes are
+    kept in the job folder beside the cache entry, and the resumed references are bitwise those of
+    the uninterrupted renders."""
+    cache, case = ReferenceCache(tmp_path), extended["case"]
+    job = cache.job_folder(cache_key(case, DEFAULT_INTEGRATOR, -1, 0))
+    assert kept_passes(tmp_path) == "" and kept_passes(tmp_path / "none") == ""
+
+    def stop_after_one(done: int, total: int) -> None:
+        if done == 1:
+            raise KeyboardInterrupt
+
+    for spp, what, uninterrupted in ((FIRST_SPP, "rendered", extended["first"]),
+                                     (TOTAL_SPP, "extended", extended["second"])):
+        with pytest.raises(KeyboardInterrupt):
+            cache.reference(case, spp, progress=stop_after_one)
+        assert finished_passes(job) == [0]
+        assert kept_passes(tmp_path) == f"1 finished pass of the reference in progress kept in {job}"
+        reports = []
+        reference, done = cache.reference(case, spp, progress=lambda *report: reports.append(report))
+        assert done == what and reports == [(2, 4), (3, 4), (4, 4)]  # pass 0 not rendered again
+        np.testing.assert_array_equal(reference.radiance, uninterrupted.radiance)
+        np.testing.assert_array_equal(reference.stderr, uninterrupted.stderr)
+        assert reference.render["passes"] == uninterrupted.render["passes"]
+        assert not job.exists() and kept_passes(tmp_path) == ""
+
+
+def test_a_job_folder_of_another_request_is_replaced(extended, tmp_path):
+    """Passes kept from a request for more samples (larger passes) are not those of a smaller one:
+    the folder is emptied and the reference rendered afresh, as without it."""
+    cache = ReferenceCache(tmp_path)
+
+    def stop(done: int, total: int) -> None:
+        raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        cache.reference(extended["case"], TOTAL_SPP - FIRST_SPP, progress=stop)  # passes of 6 spp
+    reference, what = cache.reference(extended["case"], FIRST_SPP)               # passes of 4 spp
+    assert what == "rendered" and reference.render["passes"] == extended["first"].render["passes"]
+    np.testing.assert_array_equal(reference.radiance, extended["first"].radiance)
+    assert exr_files(tmp_path) == [reference.path.name]

@@ -18,7 +18,6 @@ import pytest
 
 import skyref.atmosphere.models as models_module
 import skyref.scenes.suite as suite_module
-import skyref.validate.cache as cache_module
 import skyref.validate.suite as runner_module
 from skyref.atmosphere.presets import load_atmosphere
 from skyref.cli import main
@@ -162,7 +161,7 @@ def engine(folder: Path, exported: Path, gain: float) -> Path:
     return folder
 
 
-def test_the_engine_ci_recipe_flags_a_worse_engine_build(references, tmp_path, monkeypatch, capsys):
+def test_the_engine_ci_recipe_flags_a_worse_engine_build(references, tmp_path, monkeypatch, capsys, forbid_renders):
     case = references["case"]
     suite = [SuiteCase("sky-dirs_sun+20", case, 64)]
     monkeypatch.setattr(suite_module, "quick_suite", lambda *args, **kwargs: suite)
@@ -170,12 +169,12 @@ def test_the_engine_ci_recipe_flags_a_worse_engine_build(references, tmp_path, m
     out = tmp_path / "out"
     cache = ReferenceCache(out / "references")
     shutil.copy(references["paths"][0], cache.path(cache_key(case, DEFAULT_INTEGRATOR, -1, 0)))
-    monkeypatch.setattr(cache_module, "render_case", None)
+    forbid_renders(monkeypatch)
     monkeypatch.setattr(runner_module, "write_report", lambda path, results, **report: Path(path).write_text("-"))
 
     exported = tmp_path / "cases"
     assert main(["suite", "--quick", "--export-cases", str(exported)]) == 0
-    assert [p.name for p in exported.iterdir()] == ["sky-dirs_sun+20.json"]
+    assert sorted(p.name for p in exported.iterdir()) == ["sky-dirs_sun+20.gbuffer.exr", "sky-dirs_sun+20.json"]
     good = engine(tmp_path / "good" / "engine", exported, 1.0)
     worse = engine(tmp_path / "worse" / "engine", exported, 0.5)  # same engine name, worse build
     common = ["suite", "--quick", "--out", str(out), "--model", "nishita-1993", "--quiet"]

@@ -1,7 +1,9 @@
 """The HTML report: self-contained, escaped, and readable by a real browser (Chromium)."""
 
 import base64
+import hashlib
 import io
+import json
 import math
 import os
 import shutil
@@ -19,10 +21,10 @@ from skyref.atmosphere.presets import load_atmosphere
 from skyref.scenes.aerial import ladder_panels, panel_index
 from skyref.scenes.case import Case
 from skyref.scenes.projection import pixel_directions
-from skyref.validate import plots
+from skyref.validate import compare, plots
 from skyref.validate.evaluate import case_result as scored_case
 from skyref.validate.experiments.result import ExperimentResult, Figure, write_result
-from skyref.validate.report import write_report
+from skyref.validate.report import SCRIPTS, write_report
 from skyref.validate.results import CaseResult, ModelResult
 
 EVIL = "<script>alert(1)</script>"
@@ -55,9 +57,12 @@ def case_result(case_id: str, elevation_deg: float, models: dict, tmp: Path) -> 
     return result
 
 
-def covered(scale: float, significant: bool):
+def covered(scale: float, significant: bool, masked_rows: int = 0):
+    """A model's result: the reference × ``scale``, NaN on its last ``masked_rows`` rows (not covered there)."""
     def make(radiance):
-        return ModelResult("", radiance * scale, {"rrmse": abs(scale - 1), "mean_rel_err": scale - 1,
+        image = radiance * scale
+        image[image.shape[0] - masked_rows:] = np.nan
+        return ModelResult("", image, {"rrmse": abs(scale - 1), "mean_rel_err": scale - 1,
                                                   "p95_rel_err": abs(scale - 1), "delta_e2000_mean": 1.0,
                                                   "flip_mean": None, "noise_floor_rrmse": 0.01,
                                                   "significant_rrmse": significant,
@@ -110,19 +115,43 @@ def aerial_result(scene: str, tmp: Path) -> CaseResult:
     return scored_case(f"aerial-{scene}", case, reference, [get_model(name) for name in AERIAL_MODELS])
 
 
-@pytest.fixture(scope="module")
-def report(tmp_path_factory) -> Path:
-    tmp = tmp_path_factory.mktemp("report")
+#: The made-up models' objects, for the report's table of models: name, description, capabilities.
+MADE_UP_MODELS = [SimpleNamespace(name="good", description="a good model", capabilities=frozenset({"sky"})),
+                  SimpleNamespace(name=EVIL, description=f"described as {EVIL}", capabilities=frozenset({"sky"}))]
+
+RENDER_SECONDS = 5.877978768999981
+"""The first reference's render time, shown rounded."""
+
+
+def made_up_results(tmp: Path) -> list[CaseResult]:
+    """Two sky Cases (models "good" and EVIL; on the second "good" has no value on its last 4 rows and
+    EVIL does not cover it) and the two aerial Cases, their references' paths in ``tmp``."""
     results = [
         case_result("sun-10 <b>", 10.0, {"good": covered(1.01, False), EVIL: covered(1.2, True)}, tmp),
-        case_result("sun-40", 40.0, {"good": covered(0.98, True),
+        case_result("sun-40", 40.0, {"good": covered(0.98, True, masked_rows=4),
                                      EVIL: lambda r: ModelResult("", None, not_covered=f"no {EVIL} here")}, tmp),
         aerial_result("distance-ladder", tmp),
         aerial_result("terrain", tmp),
     ]
-    folder = tmp / "out"
+    results[0].reference.metadata["render"]["seconds"] = RENDER_SECONDS
+    return results
+
+
+def made_up_report(results: list[CaseResult], folder: Path) -> Path:
+    """The report of ``results`` written into the new ``folder``, with every section and its models."""
     folder.mkdir()
-    return write_report(folder, results, title=f"title {EVIL}", validation=VALIDATION)
+    return write_report(folder, results, title=f"title {EVIL}", validation=VALIDATION,
+                        models=MADE_UP_MODELS + [get_model(name) for name in AERIAL_MODELS])
+
+
+@pytest.fixture(scope="module")
+def report_results(tmp_path_factory) -> list[CaseResult]:
+    return made_up_results(tmp_path_factory.mktemp("report-results"))
+
+
+@pytest.fixture(scope="module")
+def report(report_results, tmp_path_factory) -> Path:
+    return made_up_report(report_results, tmp_path_factory.mktemp("report") / "out")
 
 
 class Tags(HTMLParser):
@@ -146,11 +175,11 @@ def parsed(path: Path) -> Tags:
 
 def test_every_image_is_an_embedded_png(report):
     images = [attrs for tag, attrs in parsed(report).tags if tag == "img"]
-    # sky: 2 references, 3 model thumbnails + heat maps + colour bars, 2×(2 curves + maps), 1 trend plot;
-    # aerial, each: the reference and 2 covering models' thumbnails, heat maps, colour bars in the gallery;
-    # the ladder's distance plot; the terrain's image rows: the reference's 3 images, 4 per model, a colour bar
-    sky = 2 + 3 * 3 + 2 * 3 + 1
-    aerial = 2 * (1 + 2 * 3) + 1 + (3 + 2 * 4 + 1)
+    # gallery, each Case: the reference and the colour bar, each covering model's thumbnail and heat map;
+    # sky: 3 covering models, 2×(2 curves + maps), 1 trend plot; aerial: 2 covering models each, the
+    # ladder's distance plot, the terrain's image rows: the reference's 3 images, 4 per model, a colour bar
+    sky = 2 * 2 + 3 * 2 + 2 * 3 + 1
+    aerial = 2 * (2 + 2 * 2) + 1 + (3 + 2 * 4 + 1)
     assert len(images) == sky + aerial
     for attrs in images:
         prefix = "data:image/png;base64,"
@@ -174,13 +203,14 @@ def test_nothing_external_is_referenced(report):
 def test_user_strings_are_escaped(report):
     text = report.read_text(encoding="utf-8")
     assert "alert(1)</script>" not in text
-    assert text.count("<script>") == 1                  # the page's own image check
+    assert text.count("<script>") == len(SCRIPTS)      # the page's own: image check, sorting, comparison
     assert "&lt;script&gt;alert(1)&lt;/script&gt;" in text
     assert "sun-10 &lt;b&gt;" in text and "<b>" not in text
     parser = parsed(report)
     scripts = [attrs for tag, attrs in parser.tags if tag == "script"]
-    assert len(scripts) == 1
+    assert scripts.count({"type": "application/json", "id": "cmp-data"}) == 1 and len(scripts) == len(SCRIPTS) + 1
     assert EVIL in "".join(parser.text)                 # shown to the reader as text
+    assert "described as &lt;script&gt;" in text
 
 
 def test_not_covered_reason_and_not_significant_mark(report):
@@ -199,8 +229,12 @@ def test_the_aerial_sections(report):
     assert sum(alt.startswith("in-scattering and transmittance against distance") for alt in alts) == 1
     assert sum(alt.startswith("relative error of the transmittance of") for alt in alts) == 2   # terrain only
     assert text.count('class="scroll aerial-images"') == 1
-    assert text.count('class="board aerial-terms"') == 2
+    assert text.count('class="board sortable aerial-terms"') == 2
     assert "Composite floor of this Case" in text
+    # each aerial Case's two tables say what they score: the whole image, then the surface pixels only
+    assert text.count("<caption>Over the whole image: the final image on every pixel") == 2
+    assert text.count("<caption>On the surface pixels only") == 2
+    assert text.count("<caption>Over the sky pixels scored</caption>") == 2
 
 
 def test_the_validation_section_lists_each_check(report):
@@ -233,9 +267,87 @@ def test_no_paper_figure_section_without_black_ground_cases(report):
     assert 'id="paper-hillaire-2020"' not in report.read_text(encoding="utf-8")   # earth-bruneton, albedo 0.1
 
 
-def test_every_registered_model_gets_a_plot_style_of_its_own():
-    styles = {(plots.model_style(i)["color"], plots.model_style(i)["linestyle"]) for i in range(len(model_names()))}
-    assert len(styles) == len(model_names())
+def test_every_registered_model_gets_a_solid_plot_style_of_its_own():
+    styles = [plots.model_style(i) for i in range(len(model_names()) + 2)]   # and an engine, and one more
+    assert len({(style["color"], style["marker"]) for style in styles}) == len(styles)
+    assert {style["linestyle"] for style in styles} == {"-"}
+
+
+def test_only_the_noise_floors_are_dashed_and_the_legend_says_so(report_results, monkeypatch):
+    monkeypatch.setattr(plots, "figure_png", lambda figure: figure)
+    figure = plots.error_vs_sun_elevation_plot(report_results[:2], "rrmse", "sky", ["good", EVIL])
+    lines = figure.axes[0].get_lines()
+    dashed = [line for line in lines if line.get_linestyle() == "--"]
+    assert len(dashed) == 2 and all(np.allclose(line.get_ydata(), 0.01) for line in dashed)   # the floors
+    assert {line.get_linestyle() for line in lines} == {"-", "--", "None"}                  # None: hollow
+    legend = figure.legends[0]
+    labels = [text.get_text() for text in legend.get_texts()]
+    assert labels[:2] == ["good", "<script>alert(1)</script>"] and "noise floor (model's colour)" in labels
+    assert legend.get_lines()[labels.index("noise floor (model's colour)")].get_linestyle() == "--"
+    markers = {line.get_marker() for line in legend.get_lines()[:2]}
+    assert len(markers) == 2                                                  # distinct markers too
+    axes = plots.curve_plot(report_results[0], "almucantar", ["good"]).axes[0]
+    assert axes.get_ylabel() == "radiance\n[sr⁻¹, per unit TOA irradiance]"
+
+
+def test_the_colour_bar_text_is_readable_at_its_displayed_size():
+    with Image.open(io.BytesIO(plots.heat_colour_bar())) as image:
+        assert image.width == plots.BAR_WIDTH                                # shown at its own size
+    assert plots.FONT_SIZE * plots.DPI / 72 >= 11                            # px
+
+
+def test_models_are_described_and_numbers_rounded(report):
+    text = report.read_text(encoding="utf-8")
+    models = text[text.index('<section id="models">'):]
+    models = models[:models.index("</section>")]
+    assert models.count("<tr>") == 1 + 2 + len(AERIAL_MODELS)
+    assert get_model("fog-exp").description.split(",")[0] in models and "a good model" in models
+    assert '<td title="a good model">good</td>' in text                     # the leaderboard's tooltip
+    assert f"seconds {RENDER_SECONDS:.3g}" in text and str(RENDER_SECONDS) not in text
+    assert "spp 64" in text
+
+
+def test_every_score_table_sorts_by_value(report):
+    parser = parsed(report)
+    boards = [attrs for tag, attrs in parser.tags if tag == "table" and "board" in attrs.get("class", "")]
+    leaderboards = [attrs for attrs in boards if "validation" not in attrs["class"]][:2]
+    assert all("sortable" in attrs["class"] for attrs in leaderboards)
+    values = [attrs["data-value"] for tag, attrs in parser.tags if tag == "td" and "data-value" in attrs]
+    assert "" in values                                                     # a model without a value
+    assert all(value == "" or math.isfinite(float(value)) for value in values)
+
+
+def test_every_inline_script_is_allowed_by_its_hash(report):
+    text = report.read_text(encoding="utf-8")
+    policy = next(attrs["content"] for tag, attrs in parsed(report).tags
+                  if tag == "meta" and attrs.get("http-equiv") == "Content-Security-Policy")
+    scripts = text.split("<script>")[1:]
+    assert len(scripts) == len(SCRIPTS)
+    for script in scripts:
+        body = script[:script.index("</script>")]
+        digest = base64.b64encode(hashlib.sha256(body.encode("utf-8")).digest()).decode("ascii")
+        assert f"'sha256-{digest}'" in policy
+    assert "unsafe-inline" not in policy and "default-src 'none'" in policy
+
+
+def test_the_comparison_embeds_each_case_as_float16(report, report_results):
+    text = report.read_text(encoding="utf-8")
+    start = text.index('<script type="application/json" id="cmp-data">')
+    block = text[text.index(">", start) + 1:text.index("</script>", start)]
+    assert "<" not in block
+    data = json.loads(block)
+    assert [c["id"] for c in data] == [r.case_id for r in report_results]
+    first, second = data[0], data[1]
+    assert [name for name, _ in first["models"]] == ["good", EVIL] and [n for n, _ in second["models"]] == ["good"]
+    reference = report_results[1].reference.radiance
+    assert (second["height"], second["width"], second["step"]) == (*reference.shape[:2], 1)
+    shown = compare.decoded(second["reference"], second["scale"], reference.shape)
+    assert np.allclose(shown, reference, rtol=1e-3, atol=0)
+    model = shown + compare.decoded(second["models"][0][1], second["scale"], reference.shape)   # the difference
+    assert np.isnan(model[-4:]).all() and np.allclose(model[:-4], report_results[1].models["good"].image[:-4],
+                                                      rtol=1e-3)
+    assert second["unit"] == "sr⁻¹, per unit TOA irradiance" and second["channels"][1] == "550 nm"
+    assert compare.stride(compare.MAX_WIDTH) == 1 and compare.stride(compare.MAX_WIDTH + 1) == 2
 
 
 def test_curves_sample_the_pixels_on_the_almucantar(tmp_path):
@@ -311,3 +423,14 @@ def test_experiments_beside_the_report_are_shown_and_decode_in_chromium(tmp_path
     assert done.returncode == 0, done.stderr[-2000:]
     assert 'data-images-bad="0"' in done.stdout and 'data-images-ok="true"' in done.stdout
     assert text[text.index('id="experiments"'):].count("data:image/png;base64,") == 1
+
+
+def test_the_comparison_is_decimated_to_stay_within_its_byte_budget(report_results, monkeypatch):
+    order = ["good", EVIL]
+    data = json.loads(compare.data_json(report_results, order))
+    assert compare.budget_step(report_results, order) == 1
+    monkeypatch.setattr(compare, "MAX_BYTES", 2000)
+    step = compare.budget_step(report_results, order)
+    small = json.loads(compare.data_json(report_results, order))
+    assert step > 1 and [c["step"] for c in small] == [step * c["step"] for c in data]
+    assert sum(len(c["reference"]) + sum(len(m) for _, m in c["models"]) for c in small) <= 2000

@@ -15,13 +15,13 @@ import OpenEXR
 import pytest
 
 import skyref.scenes.suite as suite_module
-import skyref.validate.cache as cache_module
 import skyref.validate.suite as runner_module
 from skyref.atmosphere.models import get_model
 from skyref.cli import main
 from skyref.errors import InputError
 from skyref.scenes.case import Case
 from skyref.scenes.projection import pixel_directions
+from skyref.scenes.reference import read_exr
 from skyref.scenes.suite import suite_case
 from skyref.validate.cache import cache_key
 from skyref.validate.regression import METRICS
@@ -56,17 +56,10 @@ def suite_run(tmp_path_factory, cases):
             "text": (out / "scores.json").read_text()}
 
 
-def quick_report(path, results, title="skyref report", sunlight=None, validation=None):
+def quick_report(path, results, title="skyref report", sunlight=None, validation=None, models=None):
     """Stands in for the HTML report (its matplotlib figures cost about a second each)."""
     Path(path).write_text("<!doctype html>" + " ".join(r.case_id for r in results))
     return Path(path)
-
-
-def write_engine_exr(path: Path, image: np.ndarray) -> None:
-    """What an engine writes: a plain float32 R, G, B EXR."""
-    image = np.asarray(image, dtype=np.float32)
-    channels = {c: np.ascontiguousarray(image[..., i]) for i, c in enumerate("RGB")}
-    OpenEXR.File({"compression": OpenEXR.ZIP_COMPRESSION, "type": OpenEXR.scanlineimage}, channels).write(str(path))
 
 
 def engine_render(case_json: dict) -> np.ndarray:
@@ -87,7 +80,7 @@ def exported(tmp_path_factory, cases):
 
 
 @pytest.fixture(scope="module")
-def engine_run(tmp_path_factory, suite_run, cases, exported):
+def engine_run(tmp_path_factory, suite_run, cases, exported, write_engine_exr, forbid_renders):
     """The recipe: export the Cases, render them in the engine (all but the second Case),
     score the folder; in the suite's out folder, so the references must all be reused."""
     _, paths = exported
@@ -96,12 +89,8 @@ def engine_run(tmp_path_factory, suite_run, cases, exported):
     first = json.loads(paths[0].read_text())
     write_engine_exr(engine / f"{first['id']}.exr", engine_render(first))
     progress = []
-
-    def no_render(*args, **kwargs):
-        raise AssertionError("a cached reference was rendered again")
-
     with pytest.MonkeyPatch.context() as patch:
-        patch.setattr(cache_module, "render_case", no_render)
+        forbid_renders(patch)  # the references are cached
         patch.setattr(runner_module, "write_report", quick_report)  # the report is tested above
         results = run_suite(cases, suite_run["out"], [get_model(name) for name in MODELS], images=engine,
                             progress=lambda case_id, what: progress.append((case_id, what)))
@@ -176,7 +165,8 @@ def test_a_rerun_reuses_the_references(engine_run, cases):
 
 def test_export_cases_writes_what_an_engine_needs(exported, cases):
     folder, paths = exported
-    assert sorted(p.name for p in folder.iterdir()) == sorted(f"{c.case_id}.json" for c in cases)
+    assert sorted(p.name for p in folder.iterdir()) == sorted(f"{c.case_id}{suffix}" for c in cases
+                                                              for suffix in (".json", ".gbuffer.exr"))
     for path, suite_case_ in zip(paths, cases):
         data = strict_json(path.read_text())
         assert data["id"] == suite_case_.case_id
@@ -188,6 +178,16 @@ def test_export_cases_writes_what_an_engine_needs(exported, cases):
         # the JSON is the whole Case: rebuilt, it is the same reference (same cache key)
         rebuilt = Case.from_dict(data)
         assert cache_key(rebuilt, "volpathmis", -1, 0) == cache_key(suite_case_.case, "volpathmis", -1, 0)
+
+
+def test_the_exported_gbuffer_of_a_sky_case_holds_its_pixel_directions(exported, cases):
+    folder, _ = exported
+    channels, header = read_exr(folder / f"{cases[0].case_id}.gbuffer.exr", "G-buffer")
+    assert set(channels) == {"direction.X", "direction.Y", "direction.Z"}
+    assert json.loads(header["skyref"])["id"] == cases[0].case_id
+    directions, _ = pixel_directions(cases[0].case.camera)
+    stored = np.stack([channels[f"direction.{c}"] for c in "XYZ"], axis=-1)
+    assert np.allclose(stored, directions, atol=1e-7)
 
 
 def test_the_engine_folder_is_scored_as_a_model(engine_run, cases):
@@ -237,7 +237,7 @@ def _spoilt(kind: str, good: np.ndarray) -> np.ndarray:
     "nan", "inf", "negative",
     "shape",
 ])
-def test_a_bad_engine_image_is_an_input_error(bad_engine, cases, kind):
+def test_a_bad_engine_image_is_an_input_error(bad_engine, cases, kind, write_engine_exr):
     out, engine, good = bad_engine
     write_engine_exr(engine / f"{cases[0].case_id}.exr", _spoilt(kind, good))
     with pytest.raises(InputError) as error:
@@ -251,7 +251,8 @@ def test_a_bad_engine_image_is_an_input_error(bad_engine, cases, kind):
     "no-blue",
     "not-exr",
 ])
-def test_skyref_suite_with_a_bad_engine_image_exits_2_with_one_line(bad_engine, cases, kind, monkeypatch, capsys):
+def test_skyref_suite_with_a_bad_engine_image_exits_2_with_one_line(bad_engine, cases, kind, monkeypatch, capsys,
+                                                                   write_engine_exr, forbid_renders):
     out, engine, good = bad_engine
     path = engine / f"{cases[0].case_id}.exr"
     if kind == "no-blue":
@@ -262,7 +263,7 @@ def test_skyref_suite_with_a_bad_engine_image_exits_2_with_one_line(bad_engine, 
     else:
         write_engine_exr(path, _spoilt(kind, good))
     monkeypatch.setattr(suite_module, "quick_suite", lambda *args, **kwargs: cases[:1])
-    monkeypatch.setattr(cache_module, "render_case", None)  # the references are all in the cache
+    forbid_renders(monkeypatch)  # the references are all in the cache
     monkeypatch.setattr(runner_module, "write_report", quick_report)
     code = main(["suite", "--quick", "--out", str(out), "--model", "fog-exp", "--model-images", str(engine),
                  "--quiet"])
