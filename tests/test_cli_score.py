@@ -75,6 +75,26 @@ def test_a_bad_reference_exits_2_with_one_line(tmp_path, one_line_error, bad):
     assert bad in one_line_error()
 
 
+@pytest.mark.parametrize("spoil, needle", [
+    (lambda sky: np.where(np.arange(16)[None, :, None] == 3, -sky, sky), "has 8 pixels of negative radiance (the "
+                                                                        "first at row 0, column 3: -0.1, -0.1, -0.1)"),
+    (lambda sky: -sky, "has 128 pixels of negative radiance"),
+    (lambda sky: sky[:, :8], "has 8 × 8 pixels, but the camera in its own header is 16 × 8"),
+])
+def test_a_reference_with_impossible_pixels_exits_2_naming_the_file(tmp_path, one_line_error, spoil, needle):
+    """Once FLIP's "Start exposure must be smaller than stop exposure!" (exit 255), or blamed on the model."""
+    from skyref.scenes.render import Rendered, write_rendered
+
+    case = suite_case("earth-bruneton", None, 20.0, 2.0, "latlong", "rgb", 16, 16).case
+    radiance = spoil(np.full((8, 16, 3), 0.1))
+    record = {"integrator": "fast", "spp": 16, "passes": [4, 4, 4, 4], "seed": 0, "max_depth": -1, "seconds": 0.0}
+    path = tmp_path / "spoilt.exr"
+    write_rendered(path, case, Rendered(radiance, 0.02 * np.abs(radiance), None, record))
+    assert main(["score", "--reference", str(path), "--model", "fog-exp"]) == 2
+    error = one_line_error()
+    assert f"reference = '{path}'" in error and needle in error
+
+
 @pytest.mark.parametrize("model", ["no-such-model", "no_such_module:MODEL", "skyref.atmosphere.models.fog:NOPE"])
 def test_an_unknown_model_exits_2_with_one_line(reference, one_line_error, model):
     assert main(["score", "--reference", str(reference), "--model", model]) == 2

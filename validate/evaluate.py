@@ -15,8 +15,9 @@ from typing import Any
 
 import numpy as np
 
-from skyref.atmosphere.models.base import SKY, NotCovered, checked_output, lacking, model_call
-from skyref.scenes.projection import pixel_directions
+from skyref.atmosphere.models.base import SKY, NotCovered, checked_output, lacking, model_call, negative_radiance
+from skyref.errors import InputError
+from skyref.scenes.projection import pixel_directions, projection
 from skyref.validate.aerial import aerial_case, aerial_model_result
 from skyref.validate.metrics import check_model_image, score
 from skyref.validate.results import CaseResult, ModelResult
@@ -65,8 +66,29 @@ def model_result(model: Any, result: CaseResult, image: np.ndarray | None = None
     return ModelResult(model.name, image, metrics, seconds)
 
 
+def checked_reference(case: Any, reference: Any) -> Any:
+    """``reference`` if its pixels fit its Case's camera and no radiance is one no spectrum gives
+    (``atmosphere.models.base.negative_radiance``: a negative channel in rgb mode, a negative CIE
+    X, Y or Z in spectral mode); InputError naming the file and the first such pixel otherwise."""
+    where = str(getattr(reference, "path", "reference"))
+    camera = projection(case.camera)
+    if reference.radiance.shape[:2] != (camera.height, camera.width):
+        height, width = reference.radiance.shape[:2]
+        raise InputError("reference", where, f"has {width} × {height} pixels, but the camera in its own header "
+                                             f"is {camera.width} × {camera.height}: the file is damaged or was "
+                                             "written by another tool")
+    negative = negative_radiance(np.nan_to_num(reference.radiance), case.mode)
+    if negative.any():
+        row, column = np.argwhere(negative)[0]
+        count, values = int(negative.sum()), ", ".join(f"{v:.4g}" for v in reference.radiance[row, column])
+        raise InputError("reference", where, f"has {count} pixel{'s' * (count != 1)} of negative radiance (the "
+                                             f"first at row {row}, column {column}: {values}): no light path gives one")
+    return reference
+
+
 def case_result(case_id: str, case: Any, reference: Any, models: list[Any]) -> CaseResult:
-    """Every model scored on one reference."""
+    """Every model scored on one reference (``checked_reference`` first)."""
+    checked_reference(case, reference)
     if case.scene is not None:
         result = aerial_case(case_id, case, reference)
     else:
