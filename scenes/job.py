@@ -54,7 +54,7 @@ import numpy as np
 from skyref.errors import InputError, one_line
 from skyref.scenes.case import Case
 from skyref.files import atomic_output, locked
-from skyref.scenes.render import (DEFAULT_INTEGRATOR, DEFAULT_PASS_SPP, MIN_PASSES, PERCENTILE, Rendered, _pass_image,
+from skyref.scenes.render import (DEFAULT_INTEGRATOR, DEFAULT_PASS_SPP, MIN_PASSES, PERCENTILE, Rendered, pass_image,
                                   check_pass_size, merge_aovs, merge_passes, pass_plan, pass_size, pass_seed,
                                   relative_error, render_record, single_thread)
 
@@ -154,7 +154,7 @@ def render_pass(job: PassJob) -> tuple[np.ndarray, np.ndarray | None, dict[str, 
         _SCENES[key] = sky_scene(case, integrator_dict(job.integrator, job.max_depth, job.aovs))
     start = time.perf_counter()
     with single_thread(job.deterministic):
-        radiance, xyz, aovs = _pass_image(_SCENES[key], job.spp, job.mitsuba_seed, case.mode)
+        radiance, xyz, aovs = pass_image(_SCENES[key], job.spp, job.mitsuba_seed, case.mode)
     return radiance, xyz, aovs, time.perf_counter() - start
 
 

@@ -38,14 +38,6 @@ MIN_PASSES = 4
 #: of two different (seed, pass) never collide.
 SEED_LIMIT = 2 ** 16
 PASS_LIMIT = 2 ** 16
-#: The sensors' sampler: Mitsuba's correlated multi-jittered sampler, each 2D dimension a
-#: jittered k × m grid whose 1D projections are stratified too, each dimension shuffled by its
-#: own per-pixel permutation (so samples are uniform and dimensions independent: unbiased, and
-#: passes with distinct seeds are independent). Against ``independent`` it measured 3.4× lower
-#: relative MSE for the fast integrator at equal spp (128×64, sun 30°; 2.7× at 5°), mostly on the
-#: pixels the horizon crosses, and about the same for volpathmis. (``ldsampler`` is not used: its
-#: 1D dimensions share one scramble, so they are not independent.)
-SAMPLER = "multijitter"
 #: Pixel channels with radiance at most this fraction of the median positive radiance are
 #: left out of the error estimate (their relative error is meaningless, e.g. a black ground).
 NEGLIGIBLE = 1e-3
@@ -257,7 +249,7 @@ def sun_rec709() -> np.ndarray:
     return xyz_to_rec709(cie_xyz(solar_irradiance(SPECTRAL_WAVELENGTHS), SPECTRAL_WAVELENGTHS))
 
 
-def _pass_image(scene, spp: int, seed: int, mode: str) -> tuple[np.ndarray, np.ndarray | None, dict]:
+def pass_image(scene, spp: int, seed: int, mode: str) -> tuple[np.ndarray, np.ndarray | None, dict]:
     """(radiance (H, W, 3), xyz or None, AOVs (``aov_layers``)) of one pass."""
     import mitsuba as mi
 
@@ -289,7 +281,7 @@ def render_case(case: Case, spp: int, integrator: str = DEFAULT_INTEGRATOR, max_
     passes = []
     with single_thread(deterministic):
         for i, n in enumerate(plan):
-            passes.append(_pass_image(scene, n, pass_seed(seed, first_pass + i), case.mode))
+            passes.append(pass_image(scene, n, pass_seed(seed, first_pass + i), case.mode))
             if progress:
                 progress(i + 1, len(plan))
     mean, stderr, xyz = merge_passes(plan, [p[0] for p in passes],

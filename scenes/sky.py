@@ -26,8 +26,15 @@ from skyref.plugins.sensors import sensor_properties
 from skyref.scenes.case import Case
 from skyref.scenes.ground import ground_mesh
 from skyref.scenes.projection import check_camera
-from skyref.scenes.render import SAMPLER
 
+#: The sensors' sampler: Mitsuba's correlated multi-jittered sampler, each 2D dimension a
+#: jittered k × m grid whose 1D projections are stratified too, each dimension shuffled by its
+#: own per-pixel permutation (so samples are uniform and dimensions independent: unbiased, and
+#: passes with distinct seeds are independent). Against ``independent`` it measured 3.4× lower
+#: relative MSE for the fast integrator at equal spp (128×64, sun 30°; 2.7× at 5°), mostly on the
+#: pixels the horizon crosses, and about the same for volpathmis. (``ldsampler`` is not used: its
+#: 1D dimensions share one scramble, so they are not independent.)
+SAMPLER = "multijitter"
 #: Mitsuba's stock volumetric path tracers, and ours (``plugins.fast``, Lambertian ground):
 #: ``fast`` with its default distance proposal, ``fast-density`` with the earlier σs·T one.
 INTEGRATORS = ("volpathmis", "volpath", "fast", "fast-density")

@@ -33,7 +33,7 @@ from skyref.atmosphere.spectrum import chromaticity_uv, cie_y_normalisation, rec
 from skyref.errors import InputError
 from skyref.scenes.case import Case, sun_direction
 from skyref.scenes.projection import pixel_directions, pixel_solid_angles
-from skyref.scenes.render import SAMPLER, mean_and_stderr, pass_plan, pass_seed, single_thread
+from skyref.scenes.render import mean_and_stderr, pass_plan, pass_seed, single_thread
 
 REFRACTION = "ignored: straight rays through the spherical atmosphere (on Earth it lifts the horizon sun ~0.57°)"
 
@@ -176,7 +176,7 @@ def _meter(case: Case, medium: Any) -> dict[str, Any]:
     top sphere into vacuum or continues in the scene's instance after a ground bounce, the same air."""
     import mitsuba as mi
 
-    from skyref.scenes.sky import film
+    from skyref.scenes.sky import SAMPLER, film
 
     return {"type": "disk", "to_world": mi.ScalarTransform4f().scale(METER_RADIUS), "bsdf": {"type": "null"},
             "interior": medium, "exterior": medium,

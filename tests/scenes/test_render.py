@@ -9,8 +9,9 @@ from skyref.atmosphere import load_atmosphere
 from skyref.errors import InputError
 from skyref.plugins import use_mode
 from skyref.scenes.case import Case
-from skyref.scenes.render import (MIN_PASSES, PASS_LIMIT, SAMPLER, SEED_LIMIT, check_seed, pass_plan, pass_seed,
+from skyref.scenes.render import (MIN_PASSES, PASS_LIMIT, SEED_LIMIT, check_seed, pass_plan, pass_seed,
                                   pass_size, render_case, sampler_count)
+from skyref.scenes.sky import SAMPLER
 
 
 def test_sampler_count_is_what_mitsuba_uses():
