@@ -13,6 +13,7 @@ demo: install
 	$(VENV)/bin/skyref demo
 
 test: install chromium
+	$(VENV)/bin/ruff check .
 	$(PY) -m pytest
 	$(VENV)/bin/skyref validate --quick --output build/validation
 

@@ -15,10 +15,14 @@ from typing import Any
 
 import numpy as np
 
-from skyref.atmosphere.coefficients import Coefficient, ConstantCoefficient, coefficient_from_dict
+from skyref.atmosphere.aerosol import TurbidityAerosol
+from skyref.atmosphere.coefficients import (Coefficient, ConstantCoefficient, PowerLawCoefficient,
+                                          TabulatedCoefficient)
 from skyref.atmosphere.density import DensityProfile, density_from_dict
+from skyref.atmosphere.ozone import OzoneAbsorption
 from skyref.atmosphere.phase import PhaseFunction, phase_from_dict
-from skyref.errors import InputError, checked_keys, in_range, positive
+from skyref.atmosphere.rayleigh import RayleighAir
+from skyref.errors import InputError, checked_keys, in_range, positive, typed_from_dict
 
 #: The keys of an atmosphere file's top level and of its ``[planet]`` table.
 _FILE_KEYS = ("name", "description", "references", "planet", "constituents")
@@ -31,6 +35,15 @@ def _profile(density: DensityProfile, altitude: np.ndarray) -> np.ndarray:
 
 def _spectrum(coefficient: Coefficient, wavelength: np.ndarray) -> np.ndarray:
     return coefficient(np.atleast_1d(np.asarray(wavelength, dtype=float)))
+
+
+def coefficient_from_dict(data: dict[str, Any], where: str = "coefficient") -> Coefficient:
+    """Build a coefficient from its TOML table, dispatching on ``type``; ``where`` is the table's
+    path in error messages (``errors.typed_from_dict``)."""
+    kinds = {"constant": ConstantCoefficient, "power_law": PowerLawCoefficient,
+             "tabulated": TabulatedCoefficient, "rayleigh_air": RayleighAir,
+             "turbidity": TurbidityAerosol, "ozone": OzoneAbsorption}
+    return typed_from_dict(data, kinds, where)
 
 
 @dataclass(frozen=True)

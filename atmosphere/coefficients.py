@@ -3,8 +3,8 @@
 A coefficient is a callable ``c(wavelength_nm) -> m⁻¹`` (vectorised over numpy
 arrays) with a ``to_dict()`` for TOML. The simple shapes live here; the physical
 ones (Rayleigh from the refractive index of air, aerosols from turbidity, ozone
-from its cross-section) live in their own modules and are built by
-``coefficient_from_dict`` from the same kind of table.
+from its cross-section) live in their own modules; the atmosphere loader builds any of them
+from its TOML table (``skyref.atmosphere.atmosphere.coefficient_from_dict``).
 """
 
 from dataclasses import dataclass
@@ -12,7 +12,7 @@ from typing import Any, Protocol
 
 import numpy as np
 
-from skyref.errors import InputError, finite, non_negative, positive, table, typed_from_dict
+from skyref.errors import InputError, finite, non_negative, positive, table
 
 
 class Coefficient(Protocol):
@@ -83,16 +83,3 @@ class TabulatedCoefficient:
 
     def to_dict(self) -> dict[str, Any]:
         return {"type": "tabulated", "wavelengths": list(self.wavelengths), "values": list(self.values)}
-
-
-def coefficient_from_dict(data: dict[str, Any], where: str = "coefficient") -> Coefficient:
-    """Build a coefficient from its TOML table, dispatching on ``type``; ``where`` is the table's
-    path in error messages (``errors.typed_from_dict``)."""
-    from skyref.atmosphere.aerosol import TurbidityAerosol
-    from skyref.atmosphere.ozone import OzoneAbsorption
-    from skyref.atmosphere.rayleigh import RayleighAir
-
-    kinds = {"constant": ConstantCoefficient, "power_law": PowerLawCoefficient,
-             "tabulated": TabulatedCoefficient, "rayleigh_air": RayleighAir,
-             "turbidity": TurbidityAerosol, "ozone": OzoneAbsorption}
-    return typed_from_dict(data, kinds, where)

@@ -1,21 +1,85 @@
 """Density profiles: the relative amount of a constituent at an altitude.
 
 A profile maps altitude above the ground ``h`` (m) to a dimensionless factor
-that multiplies the constituent's sea-level coefficients (m⁻¹). Each profile
-lists its ``breakpoints``: the altitudes where it is not smooth, so that
-quadrature can split a ray there (see ``optical_depth``).
+that multiplies the constituent's sea-level coefficients (m⁻¹). Each profile is
+one class, the single source for every path that evaluates it:
+
+- ``rho(xp, h)``: ρ(h), written once against an array namespace (``skyref.atmosphere.arrays``):
+  numpy for the physics API (``profile(h)``), Dr.Jit for the Mitsuba medium and phase plugins
+  and the fast integrator;
+- ``peak``: max over h ≥ 0 of ρ(h), for the plugins' majorant;
+- ``breakpoints``: the altitudes (m) where it is not smooth, so that quadrature can split a
+  ray there (``optical_depth``, the models);
+- ``levels(top)``: the altitudes (m) where the fast integrator cuts a segment into pieces: the
+  breakpoints, plus the levels a steep smooth profile needs (an exponential gets one every
+  ``SCALE_HEIGHTS_PER_LEVEL`` scale heights);
+- ``to_dict()``: its TOML table, ``{"type": kind, field: value, ...}``.
+
+A new profile is one frozen dataclass subclassing ``DensityProfile`` with its TOML type as
+``kind``, ``class GaussianLayer(DensityProfile, kind="gaussian")``: defining it registers it in
+``PROFILES``, so the TOML loader (``density_from_dict``), the plugins and the fast integrator
+all take it. It defines ``rho`` and ``peak``, and ``breakpoints`` or ``levels`` where it has
+kinks or is steep.
 """
 
-from dataclasses import dataclass
-from typing import Any
+from dataclasses import asdict, dataclass
+from typing import Any, ClassVar
 
 import numpy as np
 
+from skyref.atmosphere.arrays import NUMPY
+from skyref.atmosphere.kinds import register
 from skyref.errors import positive, table, typed_from_dict
+
+#: Exponential profiles get a level every this many scale heights ...
+SCALE_HEIGHTS_PER_LEVEL = 6.0
+#: ... up to this many scale heights (above it the density is < e⁻¹⁴ of its base).
+NEGLIGIBLE_SCALE_HEIGHTS = 14.0
+
+#: The profile classes by TOML ``type``, filled by defining ``DensityProfile`` subclasses.
+PROFILES: dict[str, type] = {}
+
+
+class DensityProfile:
+    """A density profile ρ(h): the base class of every profile (see the module docstring)."""
+
+    #: The profile's TOML ``type``.
+    kind: ClassVar[str]
+
+    def __init_subclass__(cls, kind: str, **kwargs):
+        super().__init_subclass__(**kwargs)
+        register(PROFILES, cls, kind, "density profile")
+
+    def rho(self, xp, h):
+        """ρ(h), dimensionless, at altitudes h (m) in the namespace ``xp``'s arrays."""
+        raise NotImplementedError
+
+    def __call__(self, altitude: np.ndarray) -> np.ndarray:
+        """ρ(h) at altitudes h (m), float64."""
+        return self.rho(NUMPY, np.asarray(altitude, dtype=float))
+
+    @property
+    def peak(self) -> float:
+        """max over h ≥ 0 of ρ(h), dimensionless."""
+        raise NotImplementedError
+
+    @property
+    def breakpoints(self) -> tuple[float, ...]:
+        """Altitudes (m) where ρ is not smooth."""
+        return ()
+
+    def levels(self, top: float) -> tuple[float, ...]:
+        """Altitudes (m) in (0, top) where the fast integrator cuts segments: the breakpoints."""
+        return tuple(b for b in self.breakpoints if 0 < b < top)
+
+    def to_dict(self) -> dict[str, Any]:
+        """The TOML table: the type and the fields (tuples as lists)."""
+        fields = {k: list(v) if isinstance(v, tuple) else v for k, v in asdict(self).items()}
+        return {"type": self.kind, **fields}
 
 
 @dataclass(frozen=True)
-class ExponentialDensity:
+class ExponentialDensity(DensityProfile, kind="exponential"):
     """ρ(h) = exp(−h/H), H the scale height in m (seed: Rayleigh H ≈ 8 km, Mie H ≈ 1.2 km)."""
 
     scale_height: float
@@ -23,34 +87,34 @@ class ExponentialDensity:
     def __post_init__(self):
         positive("density.scale_height", self.scale_height)
 
-    def __call__(self, altitude: np.ndarray) -> np.ndarray:
-        return np.exp(-np.asarray(altitude, dtype=float) / self.scale_height)
+    def rho(self, xp, h):
+        return xp.exp(-h / self.scale_height)
 
     @property
-    def breakpoints(self) -> tuple[float, ...]:
-        return ()
+    def peak(self) -> float:
+        return 1.0
 
-    def to_dict(self) -> dict[str, Any]:
-        return {"type": "exponential", "scale_height": self.scale_height}
+    def levels(self, top: float) -> tuple[float, ...]:
+        """The multiples of ``SCALE_HEIGHTS_PER_LEVEL``·H below min(top, ``NEGLIGIBLE_SCALE_HEIGHTS``·H)."""
+        step = SCALE_HEIGHTS_PER_LEVEL * self.scale_height
+        end = min(top, NEGLIGIBLE_SCALE_HEIGHTS * self.scale_height)
+        return super().levels(top) + tuple(np.arange(step, end, step).tolist())
 
 
 @dataclass(frozen=True)
-class ConstantDensity:
+class ConstantDensity(DensityProfile, kind="constant"):
     """ρ(h) = 1 at every altitude (a homogeneous shell)."""
 
-    def __call__(self, altitude: np.ndarray) -> np.ndarray:
-        return np.ones_like(np.asarray(altitude, dtype=float))
+    def rho(self, xp, h):
+        return xp.full(h, 1.0)
 
     @property
-    def breakpoints(self) -> tuple[float, ...]:
-        return ()
-
-    def to_dict(self) -> dict[str, Any]:
-        return {"type": "constant"}
+    def peak(self) -> float:
+        return 1.0
 
 
 @dataclass(frozen=True)
-class LayeredDensity:
+class LayeredDensity(DensityProfile, kind="layers"):
     """Piecewise-linear ρ(h) through the points (altitudes [m], values), held constant
     beyond the first and last point. The ozone tent (0 at 10 km, 1 at 25 km, 0 at 40 km)
     is ``LayeredDensity((10e3, 25e3, 40e3), (0, 1, 0))``."""
@@ -63,24 +127,19 @@ class LayeredDensity:
         object.__setattr__(self, "altitudes", altitudes)
         object.__setattr__(self, "values", values)
 
-    def __call__(self, altitude: np.ndarray) -> np.ndarray:
-        return np.interp(np.asarray(altitude, dtype=float), self.altitudes, self.values)
+    def rho(self, xp, h):
+        return xp.interp(h, self.altitudes, self.values)
+
+    @property
+    def peak(self) -> float:
+        return max(self.values)
 
     @property
     def breakpoints(self) -> tuple[float, ...]:
         return self.altitudes
 
-    def to_dict(self) -> dict[str, Any]:
-        return {"type": "layers", "altitudes": list(self.altitudes), "values": list(self.values)}
-
-
-DensityProfile = ExponentialDensity | ConstantDensity | LayeredDensity
-
-
-_PROFILES = {"exponential": ExponentialDensity, "constant": ConstantDensity, "layers": LayeredDensity}
-
 
 def density_from_dict(data: dict[str, Any], where: str = "density") -> DensityProfile:
     """Build a profile from its TOML/JSON table, e.g. ``{"type": "exponential", "scale_height": 8000}``;
     ``where`` is the table's path in error messages (``errors.typed_from_dict``)."""
-    return typed_from_dict(data, _PROFILES, where)
+    return typed_from_dict(data, PROFILES, where)

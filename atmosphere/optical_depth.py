@@ -25,7 +25,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from skyref.atmosphere.density import DensityProfile
-from skyref.atmosphere.planet import (_cosine, _ground_distance, _line_crossings, _rise, _segment,
+from skyref.atmosphere.planet import (cosine_after, ground_hit, line_crossings, rise_after, air_segment,
                                       checked_altitude, checked_cosine, checked_distance)
 from skyref.errors import InputError, positive
 
@@ -46,7 +46,7 @@ def _pieces(profile: DensityProfile, h0, mu, t_start, t_end, ground_radius: floa
     Returns per piece: ray index, low-end altitude (m), |μ| at the low end, and length (m).
     """
     r0 = ground_radius + h0
-    cuts = [-r0 * mu] + [t for h in profile.breakpoints for t in _line_crossings(h0, mu, h, ground_radius)]
+    cuts = [-r0 * mu] + [t for h in profile.breakpoints for t in line_crossings(h0, mu, h, ground_radius)]
     cuts = np.stack(cuts, axis=-1)
     inside = (cuts > t_start[:, None]) & (cuts < t_end[:, None])
     cuts = np.sort(np.concatenate([t_start[:, None], np.where(inside, cuts, t_start[:, None]),
@@ -57,7 +57,7 @@ def _pieces(profile: DensityProfile, h0, mu, t_start, t_end, ground_radius: floa
     ray, start, end = ray[keep], start[keep], end[keep]
     rising = r0[ray] * mu[ray] + 0.5 * (start + end) >= 0
     low = np.where(rising, start, end)
-    return (ray, h0[ray] + _rise(r0[ray], mu[ray], low), np.abs(_cosine(r0[ray], mu[ray], low)), end - start)
+    return (ray, h0[ray] + rise_after(r0[ray], mu[ray], low), np.abs(cosine_after(r0[ray], mu[ray], low)), end - start)
 
 
 def _distance_to_rise(r: np.ndarray, mu: np.ndarray, gain: np.ndarray) -> np.ndarray:
@@ -72,13 +72,13 @@ def _piece_integrals(profile: DensityProfile, h_low, mu_low, length, ground_radi
     """∫ρ dt (m) over each piece with n graded sub-intervals of 8-point Gauss–Legendre."""
     r = (ground_radius + h_low)[:, None]
     mu = mu_low[:, None]
-    gain = _rise(r[:, 0], mu_low, length)
+    gain = rise_after(r[:, 0], mu_low, length)
     k = np.arange(1, n) / n
     inner = _distance_to_rise(r, mu, _GRADING_HEIGHT * np.expm1(k * np.log1p(gain / _GRADING_HEIGHT)[:, None]))
     edges = np.concatenate([np.zeros_like(r), np.minimum(inner, length[:, None]), length[:, None]], axis=1)
     half = 0.5 * np.diff(edges, axis=1)[..., None]
     s = edges[:, :-1, None] + half * (_NODES + 1)
-    altitude = h_low[:, None, None] + _rise(r[..., None], mu[..., None], s)
+    altitude = h_low[:, None, None] + rise_after(r[..., None], mu[..., None], s)
     return np.sum(half * _WEIGHTS * profile(altitude), axis=(1, 2))
 
 
@@ -168,7 +168,7 @@ def optical_depth(atmosphere: "Atmosphere", wavelength, h0, mu, distance, rtol: 
     """
     wavelength = _wavelengths(wavelength)
     h0, mu, distance = _rays(h0, mu, distance)
-    enter, leave = _segment(h0, mu, atmosphere.ground_radius, atmosphere.thickness)
+    enter, leave = air_segment(h0, mu, atmosphere.ground_radius, atmosphere.thickness)
     return _optical_depth(atmosphere, wavelength, h0, mu, np.minimum(enter, distance), np.minimum(leave, distance),
                           positive("rtol", rtol))
 
@@ -188,8 +188,8 @@ def sun_transmittance(atmosphere: "Atmosphere", wavelength, h0, mu_sun, rtol: fl
     """
     wavelength = _wavelengths(wavelength)
     h0, mu_sun = np.broadcast_arrays(checked_altitude("h0", h0), checked_cosine("mu_sun", mu_sun))
-    enter, leave = _segment(h0, mu_sun, atmosphere.ground_radius, atmosphere.thickness)
-    shadow = np.isfinite(_ground_distance(h0, mu_sun, atmosphere.ground_radius))
+    enter, leave = air_segment(h0, mu_sun, atmosphere.ground_radius, atmosphere.thickness)
+    shadow = np.isfinite(ground_hit(h0, mu_sun, atmosphere.ground_radius))
     start = np.where(np.isfinite(enter), enter, 0.0)
     end = np.where(shadow | ~np.isfinite(leave), start, leave)
     tau = _optical_depth(atmosphere, wavelength, h0, mu_sun, start, end, positive("rtol", rtol))
@@ -200,4 +200,4 @@ def view_distance(atmosphere: "Atmosphere", h0, mu) -> np.ndarray:
     """Distance (m) to the ground hit or to leaving the atmosphere, whichever comes first;
     inf for a ray from space that never enters the atmosphere (``planet.atmosphere_segment``)."""
     h0, mu = np.broadcast_arrays(checked_altitude("h0", h0), checked_cosine("mu", mu))
-    return _segment(h0, mu, atmosphere.ground_radius, atmosphere.thickness)[1]
+    return air_segment(h0, mu, atmosphere.ground_radius, atmosphere.thickness)[1]

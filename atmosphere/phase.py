@@ -8,59 +8,120 @@ An asymmetry g > 0 means forward-peaked, as in Mitsuba's ``hg`` (whose ``wi``
 points back along the incoming ray, so there μ = dot(−wi, wo)).
 
 Every phase function Φ is per steradian and normalised over the sphere,
-∫Φ dω = 2π∫Φ(μ) dμ = 1 (seed Eq. 10). Each one offers:
+∫Φ dω = 2π∫Φ(μ) dμ = 1 (seed Eq. 10). Each one is a class, the single source for the
+numpy API and the Mitsuba plugins (``skyref.plugins.phase``), with its kernels written once
+against an array namespace ``xp`` (``skyref.atmosphere.arrays``: numpy or Dr.Jit):
 
-- ``phase(mu)``: Φ(μ), sr⁻¹, vectorised;
-- ``phase.sample(u)``: (μ, pdf) from uniform u in [0, 1), a deterministic map
-  with no rejection loop (so a Mitsuba plugin can mirror it); the azimuth is
-  uniform and the pdf is per steradian;
-- ``phase.pdf(mu)``: that pdf, sr⁻¹ (the pdf over μ alone is 2π times it);
-- ``phase.mean_cosine``: ⟨μ⟩ = 2π∫Φ(μ) μ dμ;
+- ``value(xp, mu)``: Φ(μ), sr⁻¹; ``phase(mu)`` is its numpy form;
+- ``cosine(xp, u)``: μ from uniform u in [0, 1), a deterministic map with no rejection loop;
+  the azimuth is uniform;
+- ``sampling_pdf(xp, mu)``: the pdf of ``cosine``'s draws, sr⁻¹ (the pdf over μ alone is 2π
+  times it): Φ unless the class samples another lobe;
+- ``phase.sample(u)``: (μ, pdf) in numpy; ``phase.pdf(mu)``: that pdf;
+- ``phase.mean_cosine``: ⟨μ⟩ = 2π∫Φ(μ) μ dμ; ``phase.isotropic``: Φ is the same everywhere;
+  ``phase.lobe_asymmetry``: g of the Henyey–Greenstein lobe of its forward peak, or None;
 - ``phase.to_dict()``: its TOML table, read back by ``phase_from_dict``.
+
+A new phase function is one frozen dataclass subclassing ``PhaseFunction`` with its TOML type as
+``kind`` (``class Foo(PhaseFunction, kind="foo")``): defining it registers it in ``PHASES``, so
+the TOML loader and the plugins take it. ``TabulatedPhase`` is the exception: numpy here,
+float64 tables in Dr.Jit (``skyref.plugins.phase.JitTable``).
 """
 
 import math
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
 from functools import cached_property
-from typing import Any, Protocol
+from typing import Any, ClassVar
 
 import numpy as np
 
+from skyref.atmosphere.arrays import NUMPY
+from skyref.atmosphere.kinds import register
 from skyref.errors import InputError, finite, in_range, table, typed_from_dict
 
+#: 1/(4π), sr⁻¹: the isotropic phase function.
+INV_FOUR_PI = 1 / (4 * np.pi)
 
-class PhaseFunction(Protocol):
-    """What the renderer and the models need of a phase function (see the module docstring)."""
-
-    def __call__(self, mu: np.ndarray) -> np.ndarray: ...
-
-    def sample(self, u: np.ndarray) -> tuple[np.ndarray, np.ndarray]: ...
-
-    def pdf(self, mu: np.ndarray) -> np.ndarray: ...
-
-    @property
-    def mean_cosine(self) -> float: ...
-
-    def to_dict(self) -> dict[str, Any]: ...
+#: The phase function classes by TOML ``type``, filled by defining ``PhaseFunction`` subclasses.
+PHASES: dict[str, type] = {}
 
 
 def _array(x: np.ndarray) -> np.ndarray:
     return np.asarray(x, dtype=float)
 
 
+class PhaseFunction:
+    """A phase function Φ(μ): the base class of every phase function (see the module docstring)."""
+
+    #: The phase function's TOML ``type``.
+    kind: ClassVar[str]
+
+    def __init_subclass__(cls, kind: str, **kwargs):
+        super().__init_subclass__(**kwargs)
+        register(PHASES, cls, kind, "phase function")
+
+    def value(self, xp, mu):
+        """Φ(μ), sr⁻¹, in the namespace ``xp``'s arrays."""
+        raise NotImplementedError
+
+    def cosine(self, xp, u):
+        """μ drawn from uniform u in [0, 1)."""
+        raise NotImplementedError
+
+    def sampling_pdf(self, xp, mu):
+        """The pdf (sr⁻¹) of ``cosine``'s draws at μ: Φ, for a phase function sampled exactly."""
+        return self.value(xp, mu)
+
+    def __call__(self, mu: np.ndarray) -> np.ndarray:
+        """Φ(μ), sr⁻¹, float64."""
+        return self.value(NUMPY, _array(mu))
+
+    def sample(self, u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(μ, pdf) from uniform u in [0, 1), float64."""
+        mu = self.cosine(NUMPY, _array(u))
+        return mu, self.pdf(mu)
+
+    def pdf(self, mu: np.ndarray) -> np.ndarray:
+        """The pdf of ``sample`` at μ, sr⁻¹."""
+        return self.sampling_pdf(NUMPY, _array(mu))
+
+    @property
+    def mean_cosine(self) -> float:
+        """⟨μ⟩ = 2π∫Φ(μ) μ dμ."""
+        raise NotImplementedError
+
+    @property
+    def isotropic(self) -> bool:
+        """True where Φ is the same in every direction."""
+        return False
+
+    @property
+    def lobe_asymmetry(self) -> float | None:
+        """The asymmetry g of a Henyey–Greenstein lobe that follows Φ's forward peak (the fast
+        integrator draws directions toward the sun from it), None where Φ has no such lobe."""
+        return None
+
+    def to_dict(self) -> dict[str, Any]:
+        """The TOML table: the type and the fields (tuples as lists)."""
+        fields = {k: list(v) if isinstance(v, tuple) else v for k, v in asdict(self).items()}
+        return {"type": self.kind, **fields}
+
+
 def _asymmetry(g: Any) -> float:
     return in_range("phase.g", g, -1, 1, open_ends=True)
 
 
-def _hg_value(g: float, mu: np.ndarray) -> np.ndarray:
-    """Henyey–Greenstein Φ(μ) = (1−g²)/(4π(1+g²−2gμ)^{3/2}), sr⁻¹ (seed Eq. 18).
+def hg_value(xp, g: float, mu):
+    """Henyey–Greenstein Φ(μ) = (1−g²)/(4π t^{3/2}), sr⁻¹ (seed Eq. 18), with
+    t = 1+g²−2gμ written (1−g)² + 2g(1−μ): no cancellation near μ = 1, where Φ peaks.
 
     The seed prints (1−g)² in the numerator, an erratum: (1−g²) is what makes
     ∫Φ dω = 1 (Henyey & Greenstein 1941, ApJ 93, 70)."""
-    return (1 - g * g) / (4 * np.pi * (1 + g * g - 2 * g * _array(mu)) ** 1.5)
+    t = (1 - g) ** 2 + 2 * g * (1 - mu)
+    return INV_FOUR_PI * (1 - g * g) / (t * xp.sqrt(t))
 
 
-def _hg_cosine(g: float, u: np.ndarray) -> np.ndarray:
+def hg_cosine(xp, g: float, u):
     """μ = F⁻¹(u) for Henyey–Greenstein, whose CDF over μ is
     F(μ) = (1−g²)/(2g)·[(1+g²−2gμ)^{−1/2} − (1+g)^{−1}].
 
@@ -69,37 +130,14 @@ def _hg_cosine(g: float, u: np.ndarray) -> np.ndarray:
     μ = (ξ+g)/(1+gξ) + g(1−g²)(1−ξ²)/(2(1+gξ)²),
     is exact for every |g| < 1 and becomes the isotropic μ = ξ at g = 0
     (below, 1−ξ² is written 4u(1−u))."""
-    u = _array(u)
-    xi, d = 2 * u - 1, 1 + g * (2 * u - 1)
-    return np.clip((xi + g) / d + 2 * g * (1 - g * g) * u * (1 - u) / (d * d), -1.0, 1.0)
+    xi = 2 * u - 1
+    d = 1 + g * xi
+    return xp.clip((xi + g) / d + 2 * g * (1 - g * g) * u * (1 - u) / (d * d), -1.0, 1.0)
 
 
 @dataclass(frozen=True)
-class IsotropicPhase:
-    """Φ = 1/(4π) sr⁻¹: every direction alike."""
-
-    def __call__(self, mu: np.ndarray) -> np.ndarray:
-        return np.full(np.shape(mu), 1 / (4 * np.pi))
-
-    def sample(self, u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """μ = 2u − 1, exact; pdf = Φ."""
-        mu = 2 * _array(u) - 1
-        return mu, self(mu)
-
-    def pdf(self, mu: np.ndarray) -> np.ndarray:
-        return self(mu)
-
-    @property
-    def mean_cosine(self) -> float:
-        return 0.0
-
-    def to_dict(self) -> dict[str, Any]:
-        return {"type": "isotropic"}
-
-
-@dataclass(frozen=True)
-class RayleighPhase:
-    """Rayleigh scattering by molecules with depolarisation factor ρ ∈ [0, 0.5):
+class RayleighPhase(PhaseFunction, kind="rayleigh"):
+    """Rayleigh scattering by molecules with depolarisation factor ρ ∈ [0, 0.5).
 
     Φ(μ) = 3/(16π)·(1+3γ+(1−γ)μ²)/(1+2γ), γ = ρ/(2−ρ), sr⁻¹
     (Chandrasekhar 1950, *Radiative Transfer* §18; Bucholtz 1995, Appl. Opt. 34(15)),
@@ -118,12 +156,12 @@ class RayleighPhase:
         """γ = ρ/(2−ρ), dimensionless (Chandrasekhar's depolarisation term)."""
         return self.depolarisation / (2 - self.depolarisation)
 
-    def __call__(self, mu: np.ndarray) -> np.ndarray:
-        gamma, mu = self.gamma, _array(mu)
+    def value(self, xp, mu):
+        gamma = self.gamma
         return 3 / (16 * np.pi) * (1 + 3 * gamma + (1 - gamma) * mu * mu) / (1 + 2 * gamma)
 
-    def sample(self, u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Exact inversion; pdf = Φ.
+    def cosine(self, xp, u):
+        """Exact inversion.
 
         With a = 1+3γ, b = 1−γ the CDF is F(μ) = 3/(8(1+2γ))·[a(μ+1) + b(μ³+1)/3];
         F(μ) = u is the depressed cubic μ³ + pμ + q = 0 with p = 3a/b > 0 and
@@ -131,24 +169,17 @@ class RayleighPhase:
         μ = −2√(p/3)·sinh(⅓ arsinh(3q/(2p)·√(3/p)))  (hyperbolic form of Cardano's formula)."""
         gamma = self.gamma
         p = 3 * (1 + 3 * gamma) / (1 - gamma)
-        q = 1 + p - 8 * (1 + 2 * gamma) * _array(u) / (1 - gamma)
+        q = 1 + p - 8 * (1 + 2 * gamma) * u / (1 - gamma)
         root = math.sqrt(p / 3)
-        mu = np.clip(-2 * root * np.sinh(np.arcsinh(1.5 * q / (p * root)) / 3), -1.0, 1.0)
-        return mu, self(mu)
-
-    def pdf(self, mu: np.ndarray) -> np.ndarray:
-        return self(mu)
+        return xp.clip(-2 * root * xp.sinh(xp.asinh(1.5 * q / (p * root)) / 3), -1.0, 1.0)
 
     @property
     def mean_cosine(self) -> float:
         return 0.0
 
-    def to_dict(self) -> dict[str, Any]:
-        return {"type": "rayleigh", "depolarisation": self.depolarisation}
-
 
 @dataclass(frozen=True)
-class HenyeyGreenstein:
+class HenyeyGreenstein(PhaseFunction, kind="henyey_greenstein"):
     """Henyey–Greenstein, Φ(μ) = (1−g²)/(4π(1+g²−2gμ)^{3/2}) sr⁻¹ with |g| < 1 (seed Eq. 18,
     with its (1−g)² erratum corrected to (1−g²)); g > 0 is forward-peaked."""
 
@@ -157,27 +188,28 @@ class HenyeyGreenstein:
     def __post_init__(self):
         object.__setattr__(self, "g", _asymmetry(self.g))
 
-    def __call__(self, mu: np.ndarray) -> np.ndarray:
-        return _hg_value(self.g, mu)
+    def value(self, xp, mu):
+        return hg_value(xp, self.g, mu)
 
-    def sample(self, u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Exact inversion of the CDF; pdf = Φ."""
-        mu = _hg_cosine(self.g, u)
-        return mu, self(mu)
-
-    def pdf(self, mu: np.ndarray) -> np.ndarray:
-        return self(mu)
+    def cosine(self, xp, u):
+        """Exact inversion of the CDF."""
+        return hg_cosine(xp, self.g, u)
 
     @property
     def mean_cosine(self) -> float:
         return self.g
 
-    def to_dict(self) -> dict[str, Any]:
-        return {"type": "henyey_greenstein", "g": self.g}
+    @property
+    def isotropic(self) -> bool:
+        return self.g == 0
+
+    @property
+    def lobe_asymmetry(self) -> float:
+        return self.g
 
 
 @dataclass(frozen=True)
-class CornetteShanks:
+class CornetteShanks(PhaseFunction, kind="cornette_shanks"):
     """Cornette–Shanks, Φ(μ) = 3/(8π)·(1−g²)(1+μ²)/((2+g²)(1+g²−2gμ)^{3/2}) sr⁻¹, |g| < 1
     (Cornette & Shanks 1992, Appl. Opt. 31(16), 3152): a Henyey–Greenstein lobe times a
     Rayleigh-like (1+μ²), closer to Mie theory for small g. Its mean cosine is not g.
@@ -190,17 +222,17 @@ class CornetteShanks:
     def __post_init__(self):
         object.__setattr__(self, "g", _asymmetry(self.g))
 
-    def __call__(self, mu: np.ndarray) -> np.ndarray:
-        mu = _array(mu)
-        return _hg_value(self.g, mu) * 1.5 * (1 + mu * mu) / (2 + self.g * self.g)
+    def value(self, xp, mu):
+        """Φ(μ) = HG(g, μ)·3(1+μ²)/(2(2+g²))."""
+        return hg_value(xp, self.g, mu) * (1.5 / (2 + self.g * self.g)) * (1 + mu * mu)
 
-    def sample(self, u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """μ from the HG lobe with the same g; returns the HG pdf."""
-        mu = _hg_cosine(self.g, u)
-        return mu, self.pdf(mu)
+    def cosine(self, xp, u):
+        """μ from the HG lobe with the same g."""
+        return hg_cosine(xp, self.g, u)
 
-    def pdf(self, mu: np.ndarray) -> np.ndarray:
-        return _hg_value(self.g, mu)
+    def sampling_pdf(self, xp, mu):
+        """The HG lobe's pdf."""
+        return hg_value(xp, self.g, mu)
 
     @property
     def mean_cosine(self) -> float:
@@ -208,12 +240,34 @@ class CornetteShanks:
         g = self.g
         return 3 * g * (4 + g * g) / (5 * (2 + g * g))
 
-    def to_dict(self) -> dict[str, Any]:
-        return {"type": "cornette_shanks", "g": self.g}
+    @property
+    def lobe_asymmetry(self) -> float:
+        """g: Φ is its HG lobe times 3(1+μ²)/(2(2+g²))."""
+        return self.g
 
 
 @dataclass(frozen=True)
-class TabulatedPhase:
+class IsotropicPhase(PhaseFunction, kind="isotropic"):
+    """Φ = 1/(4π) sr⁻¹: every direction alike."""
+
+    def value(self, xp, mu):
+        return xp.full(mu, INV_FOUR_PI)
+
+    def cosine(self, xp, u):
+        """μ = 2u − 1, exact."""
+        return 2 * u - 1
+
+    @property
+    def mean_cosine(self) -> float:
+        return 0.0
+
+    @property
+    def isotropic(self) -> bool:
+        return True
+
+
+@dataclass(frozen=True)
+class TabulatedPhase(PhaseFunction, kind="tabulated"):
     """A measured or computed (e.g. Mie) phase function given at scattering angles.
 
     ``angles`` are in degrees, strictly increasing from 0 to 180; ``values`` (≥ 0, any
@@ -245,29 +299,26 @@ class TabulatedPhase:
         cdf = np.concatenate([[0.0], np.cumsum(2 * np.pi * _segment_integrals(mu, phi))])
         return mu, phi, cdf
 
-    def __call__(self, mu: np.ndarray) -> np.ndarray:
+    def value(self, xp, mu):
+        """Φ(μ), linear in μ between the nodes; numpy only (Dr.Jit: ``plugins.phase.JitTable``)."""
         nodes, phi, _ = self._table
-        return np.interp(_array(mu), nodes, phi)
+        return np.interp(mu, nodes, phi)
 
-    def sample(self, u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Exact inversion of the piecewise-quadratic CDF; pdf = Φ.
+    def cosine(self, xp, u):
+        """Exact inversion of the piecewise-quadratic CDF; numpy only (as ``value``).
 
         In the segment holding the target mass s above its left node μ_i, the pdf
         over μ is a + c·x (a = 2πΦ_i, c its slope, x = μ − μ_i), so s = ax + cx²/2 and
         x = 2s/(a + √(a² + 2cs)), the root that stays finite as c → 0."""
         nodes, phi, cdf = self._table
-        target = _array(u) * cdf[-1]
+        target = u * cdf[-1]
         i = np.clip(np.searchsorted(cdf, target, side="right") - 1, 0, len(nodes) - 2)
         width = nodes[i + 1] - nodes[i]
         a, c = 2 * np.pi * phi[i], 2 * np.pi * (phi[i + 1] - phi[i]) / width
         s = target - cdf[i]
         denominator = a + np.sqrt(np.maximum(a * a + 2 * c * s, 0.0))
         x = np.divide(2 * s, denominator, out=np.zeros_like(s), where=denominator > 0)
-        mu = nodes[i] + np.clip(x, 0.0, width)
-        return mu, self(mu)
-
-    def pdf(self, mu: np.ndarray) -> np.ndarray:
-        return self(mu)
+        return nodes[i] + np.clip(x, 0.0, width)
 
     @property
     def mean_cosine(self) -> float:
@@ -276,9 +327,6 @@ class TabulatedPhase:
         mu, phi, _ = self._table
         m0, m1, p0, p1 = mu[:-1], mu[1:], phi[:-1], phi[1:]
         return float(2 * np.pi * np.sum((m1 - m0) * (p0 * (2 * m0 + m1) + p1 * (m0 + 2 * m1)) / 6))
-
-    def to_dict(self) -> dict[str, Any]:
-        return {"type": "tabulated", "angles": list(self.angles), "values": list(self.values)}
 
 
 def _nodes(angles: tuple[float, ...], values: tuple[float, ...]) -> tuple[np.ndarray, np.ndarray]:
@@ -291,11 +339,7 @@ def _segment_integrals(mu: np.ndarray, phi: np.ndarray) -> np.ndarray:
     return np.diff(mu) * (phi[:-1] + phi[1:]) / 2
 
 
-_PHASES = {"rayleigh": RayleighPhase, "henyey_greenstein": HenyeyGreenstein,
-           "cornette_shanks": CornetteShanks, "isotropic": IsotropicPhase, "tabulated": TabulatedPhase}
-
-
 def phase_from_dict(data: dict[str, Any], where: str = "phase") -> PhaseFunction:
     """Build a phase function from its TOML/JSON table, e.g. ``{"type": "henyey_greenstein", "g": 0.8}``;
     ``where`` is the table's path in error messages (``errors.typed_from_dict``)."""
-    return typed_from_dict(data, _PHASES, where)
+    return typed_from_dict(data, PHASES, where)

@@ -20,8 +20,9 @@ crossings are NaN in ``sphere_distances`` (one value per crossing) and inf in
 that ``np.minimum`` composes them). Start altitudes must be ≥ 0: a point found
 on the ground (which may round to −1e-10 m) is passed on with h0 = 0.
 
-The underscore kernels skip input checks; ``optical_depth`` calls them inside its
-quadrature loops.
+The kernels ``radius_after``, ``rise_after``, ``cosine_after`` (of r0 = R_g + h0), ``line_crossings``,
+``ground_hit`` and ``air_segment`` skip the input checks of the public functions built on them;
+``optical_depth`` and the sky models call them inside their quadrature loops, on inputs they checked.
 """
 
 import numpy as np
@@ -71,22 +72,22 @@ def _top_altitude(ground_radius: float, top_radius) -> float:
     return float(top_radius) - ground_radius
 
 
-def _radius(r0: np.ndarray, mu: np.ndarray, t: np.ndarray) -> np.ndarray:
+def radius_after(r0: np.ndarray, mu: np.ndarray, t: np.ndarray) -> np.ndarray:
     """r(t) = sqrt((r0 μ + t)² + r0² (1 − μ)(1 + μ)) (m): a sum of squares, free of cancellation."""
     return np.hypot(r0 * mu + t, r0 * np.sqrt((1 - mu) * (1 + mu)))
 
 
-def _rise(r0: np.ndarray, mu: np.ndarray, t: np.ndarray) -> np.ndarray:
+def rise_after(r0: np.ndarray, mu: np.ndarray, t: np.ndarray) -> np.ndarray:
     """h(t) − h0 = (2 r0 μ t + t²)/(r(t) + r0) (m), i.e. (r² − r0²)/(r + r0) without subtracting radii."""
-    return t * (2 * r0 * mu + t) / (_radius(r0, mu, t) + r0)
+    return t * (2 * r0 * mu + t) / (radius_after(r0, mu, t) + r0)
 
 
-def _cosine(r0: np.ndarray, mu: np.ndarray, t: np.ndarray) -> np.ndarray:
+def cosine_after(r0: np.ndarray, mu: np.ndarray, t: np.ndarray) -> np.ndarray:
     """μ(t) = (r0 μ + t)/r(t): cos of the zenith angle at the point reached."""
-    return (r0 * mu + t) / _radius(r0, mu, t)
+    return (r0 * mu + t) / radius_after(r0, mu, t)
 
 
-def _line_crossings(h0: np.ndarray, mu: np.ndarray, sphere_altitude, ground_radius: float):
+def line_crossings(h0: np.ndarray, mu: np.ndarray, sphere_altitude, ground_radius: float):
     """Both roots t1 ≤ t2 (m, signed) of |o + t d| = R_g + h_s, NaN where the line misses.
 
     t² + 2 b t + c = 0 with b = r0 μ and c = (h0 − h_s)(r0 + r_s); Δ = b² − c;
@@ -101,17 +102,21 @@ def _line_crossings(h0: np.ndarray, mu: np.ndarray, sphere_altitude, ground_radi
     return np.minimum(q, other), np.maximum(q, other)
 
 
-def _ground_distance(h0: np.ndarray, mu: np.ndarray, ground_radius: float) -> np.ndarray:
-    near, _ = _line_crossings(h0, mu, 0.0, ground_radius)
+def ground_hit(h0: np.ndarray, mu: np.ndarray, ground_radius: float) -> np.ndarray:
+    """Distance (m) to the first ground hit, inf where the ray misses: ``ground_distance`` without
+    its input checks."""
+    near, _ = line_crossings(h0, mu, 0.0, ground_radius)
     return np.where(near >= 0, near, np.inf)
 
 
-def _segment(h0: np.ndarray, mu: np.ndarray, ground_radius: float, top_altitude: float):
-    near, far = _line_crossings(h0, mu, top_altitude, ground_radius)
+def air_segment(h0: np.ndarray, mu: np.ndarray, ground_radius: float, top_altitude: float):
+    """(t_enter, t_exit) (m) of the ray inside the atmosphere (top at ``top_altitude`` m) before the
+    ground: ``atmosphere_segment`` without its input checks."""
+    near, far = line_crossings(h0, mu, top_altitude, ground_radius)
     inside = h0 < top_altitude
     reaches = inside | (far >= 0)
     enter = np.where(inside, 0.0, np.where(reaches, np.maximum(near, 0.0), np.inf))
-    leave = np.where(reaches, np.minimum(far, _ground_distance(h0, mu, ground_radius)), np.inf)
+    leave = np.where(reaches, np.minimum(far, ground_hit(h0, mu, ground_radius)), np.inf)
     return enter, leave
 
 
@@ -123,13 +128,13 @@ def altitude_along_ray(h0, mu, t, ground_radius: float) -> np.ndarray:
     """
     h0, mu, t = checked_altitude("h0", h0), checked_cosine("mu", mu), checked_distance("t", t)
     radius = positive("ground_radius", ground_radius)
-    return h0 + _rise(radius + h0, mu, t)
+    return h0 + rise_after(radius + h0, mu, t)
 
 
 def mu_along_ray(h0, mu, t, ground_radius: float) -> np.ndarray:
     """Cos of the zenith angle at the point reached after t (m): μ(t) = (r0 μ + t)/r(t)."""
     h0, mu, t = checked_altitude("h0", h0), checked_cosine("mu", mu), checked_distance("t", t)
-    return _cosine(positive("ground_radius", ground_radius) + h0, mu, t)
+    return cosine_after(positive("ground_radius", ground_radius) + h0, mu, t)
 
 
 def altitude_of_point(p, observer_altitude, ground_radius: float) -> np.ndarray:
@@ -160,7 +165,7 @@ def sphere_distances(h0, mu, sphere_altitude, ground_radius: float):
     radius = positive("ground_radius", ground_radius)
     sphere_altitude = _finite("sphere_altitude", sphere_altitude)
     _require("sphere_altitude", sphere_altitude, sphere_altitude > -radius, "must be above the planet centre")
-    near, far = _line_crossings(h0, mu, sphere_altitude, radius)
+    near, far = line_crossings(h0, mu, sphere_altitude, radius)
     return np.where(near >= 0, near, np.nan), np.where(far >= 0, far, np.nan)
 
 
@@ -171,7 +176,7 @@ def ground_distance(h0, mu, ground_radius: float) -> np.ndarray:
     misses it when μ > 0.
     """
     h0, mu = checked_altitude("h0", h0), checked_cosine("mu", mu)
-    return _ground_distance(h0, mu, positive("ground_radius", ground_radius))
+    return ground_hit(h0, mu, positive("ground_radius", ground_radius))
 
 
 def top_distance(h0, mu, ground_radius: float, top_radius: float) -> np.ndarray:
@@ -180,7 +185,7 @@ def top_distance(h0, mu, ground_radius: float, top_radius: float) -> np.ndarray:
     inf where the ray never meets that sphere."""
     h0, mu = checked_altitude("h0", h0), checked_cosine("mu", mu)
     radius = positive("ground_radius", ground_radius)
-    near, far = _line_crossings(h0, mu, _top_altitude(radius, top_radius), radius)
+    near, far = line_crossings(h0, mu, _top_altitude(radius, top_radius), radius)
     return np.where(near >= 0, near, np.where(far >= 0, far, np.inf))
 
 
@@ -206,4 +211,4 @@ def atmosphere_segment(h0, mu, ground_radius: float, top_radius: float):
     """
     h0, mu = checked_altitude("h0", h0), checked_cosine("mu", mu)
     radius = positive("ground_radius", ground_radius)
-    return _segment(h0, mu, radius, _top_altitude(radius, top_radius))
+    return air_segment(h0, mu, radius, _top_altitude(radius, top_radius))

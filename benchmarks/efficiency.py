@@ -195,8 +195,8 @@ def main(argv: list[str] | None = None) -> int:
               f"reference: fast {args.reference_spp} spp" + (" [--quick]" if args.quick else ""))
         print("relMSE: mean ((x-ref)/ref)^2 - (stderr_ref/ref)^2 over significant pixels/channels; "
               "self: mean (stderr_x/ref)^2 (what relMSE should be if unbiased); eff = 1/(relMSE s)")
-        header = (f"{'sky':<10} {'mode':<8} {'sun':>5} {'ref s':>7} {'mask':>5} | {'fast s':>7} {'fast S/s':>9} {'relMSE':>9} "
-                  f"{'self':>9} | {'stock s':>7} {'stock S/s':>9} {'relMSE':>9} {'self':>9} | "
+        header = (f"{'sky':<10} {'mode':<8} {'sun':>5} {'ref s':>7} {'mask':>5} | {'fast s':>7} {'fast S/s':>9} "
+                  f"{'relMSE':>9} {'self':>9} | {'stock s':>7} {'stock S/s':>9} {'relMSE':>9} {'self':>9} | "
                   f"{'ratio':>7} {'goal':>5}  verdict" + ("   over fast-density" if args.density else ""))
         print(header)
         print("-" * len(header))

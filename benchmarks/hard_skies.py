@@ -8,8 +8,8 @@ Run from the repository root::
 Every Case is a 64×32 latlong sky (``--width``, ``--height``), the preset's ground albedo,
 ``--spp`` 1024 in passes of 64, seed 7, on one Dr.Jit thread, and one aerial Case (``AERIAL``:
 the ground and scene shapes) in a perspective camera of that size. Per Case it prints the noise
-floor √Σstderr²/√ΣL² over the sky pixels (elevation ≥ 0; every pixel of the aerial view), every channel, the median per-pixel
-relative standard error per channel, the worst pixel's, and the render's seconds with their
+floor √Σstderr²/√ΣL² over the sky pixels (elevation ≥ 0; every pixel of the aerial view), every channel, the
+median per-pixel relative standard error per channel, the worst pixel's, and the render's seconds with their
 ratio to the clear earth-bruneton render of the same run (the issue's goal: ≤ 3×).
 """
 

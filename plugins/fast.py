@@ -9,10 +9,10 @@ h(t) = r(t) − R_g with no cancellation worth a metre. Each segment is the part
 ray inside the top sphere, ended by the ground sphere if it hits it (float64 roots; the
 Mitsuba ground mesh and top sphere are never intersected).
 
-Every segment [0, L] is cut at t* and where it crosses the altitude levels (a grid no
-coarser than 6 of the smallest scale height, plus every density breakpoint): inside a
-piece the altitude is monotone and no density has a kink. Optical depth τ_λ is
-integrated piece by piece by ``NODES``-point Gauss–Legendre (error bound tested in
+Every segment [0, L] is cut at t* and where it crosses the altitude levels (each density
+profile's ``levels``: its breakpoints, and for an exponential one a level every 6 scale
+heights): inside a piece the altitude is monotone and no density has a kink. Optical depth
+τ_λ is integrated piece by piece by ``NODES``-point Gauss–Legendre (error bound tested in
 ``tests/plugins/test_fast.py`` against ``skyref.atmosphere.optical_depth``).
 
 Collision forcing ("always scatter"). The radiance along a segment with a black end is
@@ -81,7 +81,8 @@ collisions) with probability q = clip(1 − T̄(L), 0.5, 0.95) (q = 0 where the 
 sampled), their weights divided by q, else the ground with weight T_λ(L)/(1 − q):
 unbiased per channel. The floor of 0.5 keeps at least half the samples on the in-scattering,
 which is most of a near surface's radiance in blue (1 − T̄ alone gave it a fifth there: the
-floor took the default terrain's blue error at 64 spp from 13.5 % to 7.3 % in 31 % less time). At the ground point (moved to ``GROUND_OFFSET`` above the sphere
+floor took the default terrain's blue error at 64 spp from 13.5 % to 7.3 % in 31 % less time). At the
+ground point (moved to ``GROUND_OFFSET`` above the sphere
 along the exact normal, float64) NEE adds a/π·max(n·s, 0)·T_sun·E and the path goes on
 in a cosine-weighted direction about n (float64 frame), throughput × a; the ground event
 counts as one interaction for ``max_depth``. With a = 0 the estimator and its random
@@ -125,13 +126,12 @@ import drjit as dr
 import mitsuba as mi
 import numpy as np
 
-from skyref.atmosphere.density import ExponentialDensity
 from skyref.atmosphere.optical_depth import column as vertical_column
 from skyref.errors import InputError
 from skyref.plugins.jit_atmosphere import JitAtmosphere, density
 from skyref.plugins.distance import Exponential, OpticalDepth, Segment, inserted, pick
-from skyref.atmosphere.phase import CornetteShanks, HenyeyGreenstein
-from skyref.plugins.phase import JitLobe, MixturePhase, _channel_count, _channel_mean, channel_of, jit_lobe
+from skyref.atmosphere.phase import HenyeyGreenstein
+from skyref.plugins.phase import JitLobe, MixturePhase, channel_count, channel_mean, channel_of, jit_lobe
 from skyref.plugins.sun_columns import SunColumns
 
 PLUGIN = "skyref_fast"
@@ -156,25 +156,13 @@ SPLIT_BUDGET = 54
 MAX_SPLIT = 4
 #: Distance proposals: "sunlit" (the default) and "density" (σs·T at the piece ends only).
 PROPOSALS = ("sunlit", "density")
-#: Exponential profiles get a level every this many scale heights ...
-SCALE_HEIGHTS_PER_LEVEL = 6.0
-#: ... up to this many scale heights.
-NEGLIGIBLE_SCALE_HEIGHTS = 14.0
 
 
 def altitude_levels(atmosphere) -> np.ndarray:
-    """Altitudes (m) that cut segments into pieces: 0, the top, every density breakpoint, and for
-    each exponential profile of scale height H the multiples of ``SCALE_HEIGHTS_PER_LEVEL``·H
-    below ``NEGLIGIBLE_SCALE_HEIGHTS``·H (above it the profile's density is < e⁻¹⁴ of its base)."""
+    """Altitudes (m) that cut segments into pieces: 0, the top and every profile's own ``levels``
+    (``skyref.atmosphere.density``: its breakpoints, and the levels a steep profile needs)."""
     top = atmosphere.thickness
-    levels = {0.0, top}
-    for c in atmosphere.constituents:
-        levels.update(b for b in c.density.breakpoints if 0 < b < top)
-        if isinstance(c.density, ExponentialDensity):
-            step = SCALE_HEIGHTS_PER_LEVEL * c.density.scale_height
-            end = min(top, NEGLIGIBLE_SCALE_HEIGHTS * c.density.scale_height)
-            levels.update(np.arange(step, end, step).tolist())
-    return np.array(sorted(levels))
+    return np.array(sorted({0.0, top}.union(*(c.density.levels(top) for c in atmosphere.constituents))))
 
 
 @dataclass
@@ -198,11 +186,16 @@ class Collisions:
     transmittance: mi.UnpolarizedSpectrum
 
 
+def _forward(constituent) -> bool:
+    """Whether a constituent's phase function has a forward lobe (``PhaseFunction.lobe_asymmetry``)."""
+    return constituent.phase is not None and constituent.phase.lobe_asymmetry is not None
+
+
 def sun_lobe(atmosphere) -> JitLobe | None:
     """The lobe about the sun of the continuation directions: Henyey–Greenstein with the largest
-    asymmetry g of the atmosphere's forward-scattering (HG or Cornette–Shanks) constituents, so that
-    paths turn toward the aerosol's forward peak as seen from the next vertex; None without one."""
-    gs = [c.phase.g for c in atmosphere.constituents if isinstance(c.phase, (HenyeyGreenstein, CornetteShanks))]
+    ``lobe_asymmetry`` g of the atmosphere's forward-scattering (HG, Cornette–Shanks) constituents,
+    so that paths turn toward the aerosol's forward peak as seen from the next vertex; None without one."""
+    gs = [c.phase.lobe_asymmetry for c in atmosphere.constituents if _forward(c)]
     return jit_lobe(HenyeyGreenstein(max(gs))) if gs and max(gs) > 0 else None
 
 
@@ -216,8 +209,7 @@ def sun_lobe_share(atmosphere) -> float:
     column = [float(c.scattering(wavelength)[0]) * float(vertical_column(c.density, 0.0, 1.0, atmosphere.thickness,
                                                                        atmosphere.ground_radius)[0])
               for c in atmosphere.constituents]
-    forward = [x for x, c in zip(column, atmosphere.constituents)
-               if isinstance(c.phase, (HenyeyGreenstein, CornetteShanks))]
+    forward = [x for x, c in zip(column, atmosphere.constituents) if _forward(c)]
     return SUN_LOBE_SHARE * sum(forward) / sum(column) if sum(column) > 0 else 0.0
 
 
@@ -401,13 +393,13 @@ class FastCore:
             tau, tau_s = self.depths(tstar, rt2, a, b, [beta_t, beta_s])
             taus.append(taus[-1] + tau)
             scattering.append(scattering[-1] + tau_s)
-        ok = inside & (_channel_mean(scattering[-1]) > 0)
+        ok = inside & (channel_mean(scattering[-1]) > 0)
         t_segment = dr.select(inside, dr.exp(-taus[-1]), 1.0)
         # The sun's collision: the lit proposal mixed with the optical-depth one, channel means.
-        lit = Exponential(segment, [_channel_mean(self.light(r, p, q, d, s64, tstar, rt2, beta_s, beta_t, sun_phase)
+        lit = Exponential(segment, [channel_mean(self.light(r, p, q, d, s64, tstar, rt2, beta_s, beta_t, sun_phase)
                                                    * dr.exp(-tau)) for r, p, tau in zip(ends, points, taus)])
-        optical = OpticalDepth(segment, [mi.UnpolarizedSpectrum(_channel_mean(t)) for t in taus],
-                               [mi.UnpolarizedSpectrum(_channel_mean(self.sigma(r, beta_t))) for r in ends])
+        optical = OpticalDepth(segment, [mi.UnpolarizedSpectrum(channel_mean(t)) for t in taus],
+                               [mi.UnpolarizedSpectrum(channel_mean(self.sigma(r, beta_t))) for r in ends])
         t_sun, pdf_sun = self.sample_sun_collision(segment, lit, optical, mi.Float64(u_sun))
         sun = self.collision(tstar, rt2, segment, taus, t_sun, beta_s, beta_t)
         sun_weight = sun[1] / mi.Float(dr.select(pdf_sun > 0, pdf_sun, 1.0))
@@ -430,7 +422,8 @@ class FastCore:
         proposal: σs)."""
         if not self.sunlit:
             return self.sigma(rhos, beta_s)
-        return self.lighting(rhos, beta_s, beta_t, sun_phase, rt2 + (p - tstar) ** 2, dr.dot(q, s64) + p * dr.dot(d, s64))
+        return self.lighting(rhos, beta_s, beta_t, sun_phase, rt2 + (p - tstar) ** 2,
+                             dr.dot(q, s64) + p * dr.dot(d, s64))
 
     def sample_sun_collision(self, segment, lit, optical, u):
         """(t, p(t)): the mixture (1 − α)·lit + α·optical, α = ``DEFENSIVE`` (1 where lit is 0
@@ -465,7 +458,7 @@ class FastCore:
         without shapes keeps the medium estimator and the random stream unchanged."""
         if self.albedo <= 0.0 and not shapes:
             return ok, dr.zeros(mi.Bool, dr.width(ok)), mi.Float(1.0), mi.UnpolarizedSpectrum(0.0)
-        q = dr.clip(1.0 - _channel_mean(t_segment), 0.5, 0.95)
+        q = dr.clip(1.0 - channel_mean(t_segment), 0.5, 0.95)
         q = dr.select(ground, dr.select(ok, q, 0.0), 1.0)
         on_ground = ground & (sampler.next_1d() >= q)
         medium = ok & ~on_ground
@@ -514,7 +507,7 @@ class FastCore:
         no random number, with the density proposal, whose pdfs are the same for every channel)."""
         if not self.sunlit:
             return dr.zeros(mi.UInt32, width)
-        n = _channel_count()
+        n = channel_count()
         return dr.minimum(mi.UInt32(sampler.next_1d() * n), n - 1)
 
     def next_sample(self, sampler) -> mi.Float:
@@ -536,7 +529,7 @@ class FastCore:
         channels' proposals)."""
         if not self.sunlit:
             return throughput
-        mean = _channel_mean(ratios)
+        mean = channel_mean(ratios)
         return dr.select(mean > 0, throughput / dr.select(mean > 0, mean, 1.0), 0.0)
 
     # -- scene shapes (any Mitsuba geometry inside the atmosphere, observer frame) ---------
@@ -637,8 +630,10 @@ class FastCore:
         lobe_share = dr.select(sun32.z < 0.0, max(self.sun_lobe_share, SUN_LOBE_SHARE), self.sun_lobe_share)
         throughput = dr.full(mi.UnpolarizedSpectrum, 1.0, width)
         result = dr.zeros(mi.UnpolarizedSpectrum, width)
-        order1, order2, order3 = mi.UnpolarizedSpectrum(result), mi.UnpolarizedSpectrum(result), mi.UnpolarizedSpectrum(result)
-        surface, inscatter, view_t = mi.UnpolarizedSpectrum(result), mi.UnpolarizedSpectrum(result), mi.UnpolarizedSpectrum(result)
+        order1, order2, order3 = (mi.UnpolarizedSpectrum(result), mi.UnpolarizedSpectrum(result),
+                                  mi.UnpolarizedSpectrum(result))
+        surface, inscatter, view_t = (mi.UnpolarizedSpectrum(result), mi.UnpolarizedSpectrum(result),
+                                      mi.UnpolarizedSpectrum(result))
         surface_scale = dr.zeros(mi.UnpolarizedSpectrum, width)
         first_depth = dr.full(mi.Float, dr.inf, width)
         depth = mi.UInt32(0)

@@ -24,8 +24,9 @@ import drjit as dr
 import mitsuba as mi
 import numpy as np
 
+from skyref.atmosphere.arrays import drjit_namespace
 from skyref.atmosphere.atmosphere import Atmosphere
-from skyref.atmosphere.density import ConstantDensity, DensityProfile, ExponentialDensity, LayeredDensity
+from skyref.atmosphere.density import DensityProfile
 from skyref.atmosphere.spectrum import RGB_WAVELENGTHS
 from skyref.errors import InputError, non_negative
 
@@ -44,27 +45,8 @@ def is_spectral() -> bool:
 
 
 def density(profile: DensityProfile, h: mi.Float) -> mi.Float:
-    """ρ(h) of a profile (dimensionless) at altitudes h ≥ 0 (m)."""
-    if isinstance(profile, ExponentialDensity):
-        return dr.exp(-h / profile.scale_height)
-    if isinstance(profile, ConstantDensity):
-        return dr.ones(mi.Float, dr.width(h))
-    if isinstance(profile, LayeredDensity):
-        # Piecewise linear and clamped: the first value plus each segment's rise times
-        # the clamped fraction of the segment that lies below h.
-        a, v = profile.altitudes, profile.values
-        rho = dr.full(mi.Float, v[0], dr.width(h))
-        for i in range(len(a) - 1):
-            rho += (v[i + 1] - v[i]) * dr.clip((h - a[i]) / (a[i + 1] - a[i]), 0.0, 1.0)
-        return dr.clip(rho, 0.0, max(v))  # float32 sums must not pass the majorant's peak
-    raise InputError("density", profile, "has no Dr.Jit form")
-
-
-def peak_density(profile: DensityProfile) -> float:
-    """max over h ≥ 0 of ρ(h), for the majorant."""
-    if isinstance(profile, LayeredDensity):
-        return max(profile.values)
-    return 1.0
+    """ρ(h) of a profile (dimensionless) at altitudes h ≥ 0 (m): the profile's own kernel in Dr.Jit."""
+    return profile.rho(drjit_namespace(), h)
 
 
 class SpectralTable:
@@ -139,5 +121,5 @@ class JitAtmosphere:
 
     def majorant(self, wavelengths) -> mi.UnpolarizedSpectrum:
         """Σ_c max_h ρ_c · βex,c(λ) ≥ βex(h, λ) everywhere, m⁻¹."""
-        return sum(peak_density(profile) * beta(wavelengths)
+        return sum(profile.peak * beta(wavelengths)
                    for profile, beta in zip(self.profiles, self.extinction))

@@ -57,17 +57,15 @@ import drjit as dr
 import mitsuba as mi
 import numpy as np
 
+from skyref.atmosphere.arrays import drjit_namespace
 from skyref.atmosphere.atmosphere import Atmosphere
-from skyref.atmosphere.phase import (CornetteShanks, HenyeyGreenstein, IsotropicPhase, PhaseFunction,
-                                     RayleighPhase, TabulatedPhase)
+from skyref.atmosphere.phase import IsotropicPhase, PhaseFunction, TabulatedPhase
 from skyref.atmosphere.spectrum import RGB_WAVELENGTHS
 from skyref.errors import InputError
 from skyref.plugins.jit_atmosphere import TABLE_WAVELENGTHS, JitAtmosphere, atmosphere_property
 
 #: The Mitsuba plugin name.
 PLUGIN = "skyref_atmosphere_phase"
-
-INV_FOUR_PI = 1 / (4 * np.pi)
 
 
 def phase_dict(atmosphere: Atmosphere, observer_altitude: float = 0.0) -> dict:
@@ -91,50 +89,6 @@ class JitLobe:
     pdf: Callable[[mi.Float], mi.Float]
     cosine: Callable[[mi.Float], mi.Float]
     isotropic: bool = False
-
-
-def isotropic_value(mu: mi.Float) -> mi.Float:
-    """Φ = 1/(4π), sr⁻¹."""
-    return dr.full(mi.Float, INV_FOUR_PI, dr.width(mu))
-
-
-def isotropic_cosine(u: mi.Float) -> mi.Float:
-    """μ = 2u − 1."""
-    return 2 * u - 1
-
-
-def rayleigh_value(gamma: float, mu: mi.Float) -> mi.Float:
-    """Φ(μ) = 3/(16π)·(1+3γ+(1−γ)μ²)/(1+2γ), sr⁻¹ (Chandrasekhar 1950 §18; seed Eq. 17 at γ = 0)."""
-    return 3 / (16 * np.pi) * (1 + 3 * gamma + (1 - gamma) * mu * mu) / (1 + 2 * gamma)
-
-
-def rayleigh_cosine(gamma: float, u: mi.Float) -> mi.Float:
-    """μ, the real root of μ³ + pμ + q = 0 (p = 3(1+3γ)/(1−γ), q = 1 + p − 8(1+2γ)u/(1−γ)),
-    μ = −2√(p/3)·sinh(⅓ arsinh(3q/(2p)·√(3/p))), hyperbolic Cardano form."""
-    p = 3 * (1 + 3 * gamma) / (1 - gamma)
-    q = 1 + p - 8 * (1 + 2 * gamma) * u / (1 - gamma)
-    root = float(np.sqrt(p / 3))
-    return dr.clip(-2 * root * dr.sinh(dr.asinh(1.5 * q / (p * root)) / 3), -1.0, 1.0)
-
-
-def hg_value(g: float, mu: mi.Float) -> mi.Float:
-    """Φ(μ) = (1−g²)/(4π t^{3/2}), t = 1+g²−2gμ written (1−g)² + 2g(1−μ) (no cancellation
-    near μ = 1), sr⁻¹ (seed Eq. 18 with the (1−g²) erratum corrected)."""
-    t = (1 - g) ** 2 + 2 * g * (1 - mu)
-    return INV_FOUR_PI * (1 - g * g) / (t * dr.sqrt(t))
-
-
-def hg_cosine(g: float, u: mi.Float) -> mi.Float:
-    """μ = (ξ+g)/(1+gξ) + 2g(1−g²)u(1−u)/(1+gξ)², ξ = 2u−1: the exact HG inverse CDF in
-    the form that stays finite at g = 0 (``skyref.atmosphere.phase._hg_cosine``)."""
-    xi = 2 * u - 1
-    d = 1 + g * xi
-    return dr.clip((xi + g) / d + 2 * g * (1 - g * g) * u * (1 - u) / (d * d), -1.0, 1.0)
-
-
-def cornette_shanks_value(g: float, mu: mi.Float) -> mi.Float:
-    """Φ(μ) = HG(g, μ)·3(1+μ²)/(2(2+g²)), sr⁻¹ (Cornette & Shanks 1992)."""
-    return hg_value(g, mu) * (1.5 / (2 + g * g)) * (1 + mu * mu)
 
 
 class JitTable:
@@ -176,45 +130,35 @@ class JitTable:
 
 
 def jit_lobe(phase: PhaseFunction) -> JitLobe:
-    """The Dr.Jit form of one of ``skyref.atmosphere.phase``'s phase functions."""
-    if isinstance(phase, IsotropicPhase):
-        return JitLobe(isotropic_value, isotropic_value, isotropic_cosine, isotropic=True)
-    if isinstance(phase, RayleighPhase):
-        gamma = phase.gamma
-        value = lambda mu: rayleigh_value(gamma, mu)  # noqa: E731
-        return JitLobe(value, value, lambda u: rayleigh_cosine(gamma, u))
-    if isinstance(phase, HenyeyGreenstein):
-        g = phase.g
-        value = lambda mu: hg_value(g, mu)  # noqa: E731
-        return JitLobe(value, value, lambda u: hg_cosine(g, u), isotropic=g == 0)
-    if isinstance(phase, CornetteShanks):
-        g = phase.g
-        return JitLobe(lambda mu: cornette_shanks_value(g, mu), lambda mu: hg_value(g, mu),
-                       lambda u: hg_cosine(g, u))
+    """The Dr.Jit form of a phase function of ``skyref.atmosphere.phase``: its own kernels
+    (``value``, ``sampling_pdf``, ``cosine``) in the Dr.Jit namespace; a ``TabulatedPhase``
+    through ``JitTable``."""
     if isinstance(phase, TabulatedPhase):
         table = JitTable(phase)
         return JitLobe(table.value, table.value, table.cosine)
-    raise InputError("phase", type(phase).__name__, "has no Dr.Jit form")
+    xp = drjit_namespace()
+    return JitLobe(lambda mu: phase.value(xp, mu), lambda mu: phase.sampling_pdf(xp, mu),
+                   lambda u: phase.cosine(xp, u), isotropic=phase.isotropic)
 
 
 # ---------------------------------------------------------------------------
 # The mixture
 # ---------------------------------------------------------------------------
 
-def _channel_count() -> int:
+def channel_count() -> int:
     return dr.size_v(mi.UnpolarizedSpectrum)
 
 
-def _channel_mean(spectrum: mi.UnpolarizedSpectrum) -> mi.Float:
+def channel_mean(spectrum: mi.UnpolarizedSpectrum) -> mi.Float:
     """The mean over the channels (R, G, B or the sampled wavelengths)."""
-    n = _channel_count()
+    n = channel_count()
     return sum(spectrum[k] for k in range(n)) / n
 
 
 def channel_of(spectrum: mi.UnpolarizedSpectrum, channel: mi.UInt32) -> mi.Float:
     """Each lane's component ``channel`` of a spectrum."""
-    value = spectrum[_channel_count() - 1]
-    for k in range(_channel_count() - 2, -1, -1):
+    value = spectrum[channel_count() - 1]
+    for k in range(channel_count() - 2, -1, -1):
         value = dr.select(channel == k, spectrum[k], value)
     return value
 
@@ -267,7 +211,7 @@ class MixturePhase:
     def mixture(self, weights, mu: mi.Float) -> tuple[mi.UnpolarizedSpectrum, mi.Float]:
         """(Σ_c w_c Φ_c(μ), Σ_c w̄_c pdf_c(μ)), sr⁻¹."""
         value = sum(w * lobe.value(mu) for w, lobe in zip(weights, self.lobes))
-        pdf = sum(_channel_mean(w) * lobe.pdf(mu) for w, lobe in zip(weights, self.lobes))
+        pdf = sum(channel_mean(w) * lobe.pdf(mu) for w, lobe in zip(weights, self.lobes))
         return mi.UnpolarizedSpectrum(value), mi.Float(pdf)
 
     def eval_pdf(self, mei, wo, active=True):
@@ -282,7 +226,7 @@ class MixturePhase:
                          active=True) -> tuple[mi.Vector3f, mi.UnpolarizedSpectrum, mi.Float]:
         """(wo, value/pdf, pdf) of the mixture with ``weights`` around the direction of travel
         ``forward``: the component with probability w̄_c (``sample_cosine``)."""
-        mu = self.sample_cosine([_channel_mean(w) for w in weights], sample1, sample2.x)
+        mu = self.sample_cosine([channel_mean(w) for w in weights], sample1, sample2.x)
         wo = self.direction(forward, mu, sample2.y)
         value, pdf = self.mixture(weights, mu)
         ok = active & (pdf > 0)

@@ -45,7 +45,8 @@ import mitsuba as mi
 import numpy as np
 
 from skyref.errors import InputError, finite, finite_text
-from skyref.scenes.projection import PERSPECTIVE_DEFAULTS, Directions, Fisheye, LatLong, Projection, drjit_namespace
+from skyref.atmosphere.arrays import drjit_namespace
+from skyref.scenes.projection import PERSPECTIVE_DEFAULTS, Directions, Fisheye, LatLong, Projection
 from skyref.scenes.projection import projection as camera_projection
 
 #: Mitsuba plugin name → sensor class name.

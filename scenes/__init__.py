@@ -1,1 +1,1 @@
-"""skyref.scenes"""
+"""The skyref.scenes package."""

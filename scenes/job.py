@@ -354,10 +354,11 @@ class _Plan:
 
 # --------------------------------------------------------------------------- rendering
 
-def render_job(case: Case, job_dir: str | Path, integrator: str = DEFAULT_INTEGRATOR, max_depth: int = -1, seed: int = 0,
-               spp: int | None = None, target_error: float | None = None, pass_spp: int = DEFAULT_PASS_SPP,
-               scheduler: Any = None, progress: Callable[[JobProgress], None] | None = None,
-               deterministic: bool = True, device: str = "llvm", aovs: bool = False, first_pass: int = 0) -> Rendered:
+def render_job(case: Case, job_dir: str | Path, integrator: str = DEFAULT_INTEGRATOR, max_depth: int = -1,
+               seed: int = 0, spp: int | None = None, target_error: float | None = None,
+               pass_spp: int = DEFAULT_PASS_SPP, scheduler: Any = None,
+               progress: Callable[[JobProgress], None] | None = None, deterministic: bool = True,
+               device: str = "llvm", aovs: bool = False, first_pass: int = 0) -> Rendered:
     """Render ``case`` in the job folder ``job_dir`` to ``spp`` samples per pixel or to a
     ``target_error`` (module docstring), reusing its finished passes; ``progress`` after each
     new pass; ``first_pass``: the pass seeds continue an earlier render of the same seed that had
@@ -366,8 +367,8 @@ def render_job(case: Case, job_dir: str | Path, integrator: str = DEFAULT_INTEGR
     passes on that cluster. ``deterministic``
     renders each pass on one Dr.Jit thread (``scenes.render.single_thread``), so that a pass is bitwise
     the same wherever and whenever it is rendered; False uses every thread, and a pass
-    rendered again may differ in its last float32 bits. (For a cluster, run one
-    single-threaded worker process per core.)"""
+    rendered again may differ in its last float32 bits. For a cluster, run one
+    single-threaded worker process per core."""
     from skyref.plugins import use_mode
     from skyref.scenes.sky import check_integrator, integrator_dict
 

@@ -30,20 +30,20 @@ Projections:
   one pixel per direction, in list order.
 
 Each projection has the pair ``direction(xp, u, v)`` and ``film_position(xp, d)``,
-written once against a small array namespace ``xp``: :data:`NUMPY` (float64, the
-sky models) or :func:`drjit_namespace` (the Mitsuba sensors in
+written once against the array namespace ``xp`` of ``skyref.atmosphere.arrays``: ``NUMPY``
+(float64, the sky models) or ``drjit_namespace()`` (the Mitsuba sensors in
 ``skyref.plugins.sensors``). A direction is a tuple ``(x, y, z)`` of arrays.
 """
 
 import math
 from dataclasses import dataclass
-from functools import cache
 from numbers import Integral
 from types import SimpleNamespace
 from typing import Any
 
 import numpy as np
 
+from skyref.atmosphere.arrays import NUMPY
 from skyref.errors import InputError, checked_keys, finite, in_range
 
 Vector = tuple[Any, Any, Any]
@@ -53,41 +53,6 @@ FISHEYE_SOLID_ANGLE_SUBSAMPLES = 8
 #: The perspective camera's angles [deg] where the camera metadata leaves them out: a 60° wide
 #: view along +X, its axis 5° above the horizontal, so the horizon and the terrain fill the view.
 PERSPECTIVE_DEFAULTS = {"fov_deg": 60.0, "azimuth_deg": 0.0, "elevation_deg": 5.0}
-
-
-def _numpy_index(x: np.ndarray, n: int) -> np.ndarray:
-    return np.clip(np.floor(x), 0, n - 1).astype(np.intp)
-
-
-def _numpy_take(table: np.ndarray, index: np.ndarray) -> Vector:
-    return table[index, 0], table[index, 1], table[index, 2]
-
-
-#: The array namespace for numpy (float64).
-NUMPY = SimpleNamespace(sin=np.sin, cos=np.cos, atan2=np.arctan2, sqrt=np.sqrt,
-                        minimum=np.minimum, where=np.where,
-                        index=_numpy_index, take=_numpy_take)
-
-
-@cache
-def drjit_namespace() -> SimpleNamespace:
-    """The array namespace over Dr.Jit (float32 in Mitsuba's llvm variants).
-
-    ``index(x, n)`` returns the UInt32 array matching ``x``'s type; ``take`` gathers
-    rows of a numpy (N, 3) table into Float arrays of ``index``'s backend.
-    """
-    import drjit as dr
-
-    def index(x, n: int):
-        return dr.uint32_array_t(type(x))(dr.clip(dr.floor(x), 0, n - 1))
-
-    def take(table: np.ndarray, i) -> Vector:
-        Float = dr.float32_array_t(type(i))
-        columns = np.ascontiguousarray(table.T, dtype=np.float32)
-        return tuple(dr.gather(Float, Float(column), i) for column in columns)
-
-    return SimpleNamespace(sin=dr.sin, cos=dr.cos, atan2=dr.atan2, sqrt=dr.sqrt,
-                           minimum=dr.minimum, where=dr.select, index=index, take=take)
 
 
 def unit_vector(xp: SimpleNamespace, elevation, azimuth) -> Vector:

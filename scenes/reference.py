@@ -1,4 +1,4 @@
-"""The reference EXR file (CONTRACT.md, "Reference EXR"): write it, read it back.
+r"""The reference EXR file (CONTRACT.md, "Reference EXR"): write it, read it back.
 
 One part, scanline, ZIP compression (lossless), every channel FLOAT (float32):
 
@@ -14,7 +14,7 @@ must be >= 0.
 
 The header attribute ``skyref`` (a string) holds ``json.dumps(metadata)``: a
 dict with at least the ``case`` and ``render`` dicts. The JSON is ASCII
-(non-ASCII text is written as ``\\uXXXX`` escapes) and NaN/±inf in the metadata
+(non-ASCII text is written as ``\uXXXX`` escapes) and NaN/±inf in the metadata
 are written as the tokens ``NaN``/``Infinity``/``-Infinity``, which Python's
 ``json`` (and most lenient JSON readers) read back, but strict JSON parsers
 reject.

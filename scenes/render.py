@@ -209,8 +209,8 @@ def merge_aovs(spp: list[int], aovs: list[dict[str, np.ndarray]]) -> dict[str, t
 
 @contextmanager
 def single_thread(active: bool = True) -> Iterator[None]:
-    """Dr.Jit on one thread while active, so renders are bitwise reproducible: the film sums each pixel's samples in a fixed
-    order. On several threads its float32 atomic additions come in a varying order, and
+    """Dr.Jit on one thread while active, so renders are bitwise reproducible: the film sums each pixel's samples in a
+    fixed order. On several threads its float32 atomic additions come in a varying order, and
     the same pass differs from run to run in the last bits (~1 ulp)."""
     import drjit as dr
 

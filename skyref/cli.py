@@ -48,6 +48,21 @@ def _models(args: argparse.Namespace) -> int:
     return 0
 
 
+def _check_model(args: argparse.Namespace) -> int:
+    """Run the model contract (``validate.contract``) on the model ``args.spec`` names:
+    one PASS/FAIL line per check, exit 1 if any fails."""
+    from skyref.atmosphere.models import get_model
+    from skyref.validate.contract import check_contract
+
+    model = get_model(args.spec)
+    checks = check_contract(model)
+    for check in checks:
+        print(check.line())
+    failed = sum(not check.passed for check in checks)
+    print(f"{model.name}: {len(checks) - failed}/{len(checks)} checks passed")
+    return 1 if failed else 0
+
+
 def _named_models(names: list[str] | None, builtin: bool = True) -> list:
     """The models ``--model`` names, or (unless ``builtin`` is False: ``--no-builtin``) every
     built-in model: each checked (``base.check_model``), each once and no two of one name
@@ -477,6 +492,12 @@ def parser() -> argparse.ArgumentParser:
 
     models = commands.add_parser("models", help="list the sky models with their capabilities")
     models.set_defaults(run=_models)
+
+    check_model = commands.add_parser("check-model", help="check a model against the model contract (shapes, "
+                                      "NaN pixels, no air, NotCovered, spectral vs rgb)")
+    check_model.add_argument("spec", metavar="SPEC", help="a model's name, package.module:attribute or "
+                             "path/to/file.py:attribute (as --model takes it)")
+    check_model.set_defaults(run=_check_model)
 
     render = commands.add_parser("render", help="render a reference image")
     kinds = render.add_subparsers(dest="kind", required=True, parser_class=_Parser)

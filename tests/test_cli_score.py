@@ -103,7 +103,8 @@ def test_an_unknown_model_exits_2_with_one_line(reference, one_line_error, model
 
 def test_a_report_folder_that_is_a_file_exits_2_before_scoring(reference, tmp_path, one_line_error):
     (tmp_path / "taken").write_text("a file")
-    assert main(["score", "--reference", str(reference), "--model", "fog-exp", "--report", str(tmp_path / "taken")]) == 2
+    assert main(["score", "--reference", str(reference), "--model", "fog-exp",
+                 "--report", str(tmp_path / "taken")]) == 2
     assert "--report" in one_line_error()
 
 
@@ -124,7 +125,8 @@ def test_suite_export_cases_works_without_out(tmp_path, capsys, no_render):
     folder = tmp_path / "cases"
     assert main(["suite", "--quick", "--export-cases", str(folder)]) == 0
     ids = [c.case_id for c in quick_suite()]
-    assert sorted(p.name for p in folder.iterdir()) == sorted(f"{i}{end}" for i in ids for end in (".json", ".gbuffer.exr"))
+    assert sorted(p.name for p in folder.iterdir()) == sorted(f"{i}{end}" for i in ids
+                                                              for end in (".json", ".gbuffer.exr"))
     assert f"{len(ids)} Cases written to {folder} (<case id>.json and <case id>.gbuffer.exr)" in capsys.readouterr().out
     for path in folder.glob("*.json"):
         data = strict_json(path.read_text())

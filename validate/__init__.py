@@ -1,1 +1,1 @@
-"""skyref.validate"""
+"""The skyref.validate package."""

@@ -1,7 +1,8 @@
 """The leaderboard: every model's scores summarised over the Cases of a suite.
 
 Input: the ``CaseResult``s of a run (``validate.results``). For each model and each
-main metric m (:data:`MAIN_METRICS`), over the Cases the model covers:
+main metric m (:func:`main_metrics`: the ``leaderboard`` metrics of ``metrics.REGISTRY``), over
+the Cases the model covers:
 
 - ``mean[m]``, ``max[m]``: mean and maximum of ``metrics[m]`` (Cases where the value
   is None or not finite are left out of both, and ``counted[m]`` says how many were used);
@@ -22,23 +23,39 @@ main ones); ``by_mask`` and other non-numeric values are ignored here.
 
 Sky and aerial Cases are ranked apart, because they score different things: ``leaderboard``
 holds the sky Cases and ``aerial_leaderboard`` the aerial ones (``validate.aerial``), whose
-metrics are those of ``aerial_metrics`` (:data:`AERIAL_METRICS`): the final image on the
-surface pixels (``final_*``, from its ``by_mask["surfaces"]`` block, so that models with and
-without a sky compare on the same pixels), and the transmittance and in-scattering terms
-(``transmittance_*``, ``inscatter_*``). Its ``composite_floor`` is the mean over the Cases of
-the final image's floor (``CaseResult.composite_floor``), the rrmse a perfect model would read.
+metrics are those of ``aerial_metrics`` (:func:`aerial_main_metrics`, from each registered
+metric's ``aerial`` parts): the final image on the surface pixels (``final_*``, from its
+``by_mask["surfaces"]`` block, so that models with and without a sky compare on the same
+pixels), and the transmittance and in-scattering terms (``transmittance_*``, ``inscatter_*``).
+Its ``composite_floor`` is the mean over the Cases of the final image's floor
+(``CaseResult.composite_floor``), the rrmse a perfect model would read.
 """
 
 import math
 from collections.abc import Callable
 from typing import Any
 
-MAIN_METRICS = ("rrmse", "mean_rel_err", "p95_rel_err", "delta_e2000_mean", "flip_mean")
-"""The metrics of the leaderboard, in column order (CONTRACT.md, "Scores JSON")."""
+from skyref.validate import metrics as metrics_module
 
-AERIAL_METRICS = ("final_rrmse", "final_mean_rel_err", "transmittance_rrmse", "inscatter_rrmse",
-                  "inscatter_mean_rel_err")
-"""The metrics of the aerial leaderboard, in column order (``aerial_metrics``)."""
+
+def main_metrics() -> tuple[str, ...]:
+    """The metrics of the leaderboard, in column order: those of ``metrics.REGISTRY`` marked
+    ``leaderboard``, in its order."""
+    return tuple(metric.name for metric in metrics_module.REGISTRY if metric.leaderboard)
+
+
+def aerial_main_metrics() -> tuple[str, ...]:
+    """The metrics of the aerial leaderboard, in column order: per part of ``metrics.AERIAL_PARTS``,
+    ``<part>_<name>`` for each metric of ``metrics.REGISTRY`` that lists the part in its ``aerial``."""
+    return tuple(f"{part}_{metric.name}" for part in metrics_module.AERIAL_PARTS
+                 for metric in metrics_module.REGISTRY if part in metric.aerial)
+
+
+MAIN_METRICS = main_metrics()
+"""The metrics of the leaderboard, in column order (CONTRACT.md, "Scores JSON"); derived from the registry."""
+
+AERIAL_METRICS = aerial_main_metrics()
+"""The metrics of the aerial leaderboard, in column order (``aerial_metrics``); derived from the registry."""
 
 NOISE_FLOOR_PREFIX = "noise_floor_"
 SIGNIFICANT_PREFIX = "significant_"
@@ -60,9 +77,22 @@ def number(value: Any) -> float | None:
     return result if math.isfinite(result) else None
 
 
-def metric_names(metrics: dict[str, Any], main: tuple[str, ...] = MAIN_METRICS) -> list[str]:
+def description(key: str) -> str:
+    """What a leaderboard column holds, with its units: the registered metric's description, for
+    an aerial one (``final_rrmse``) prefixed by its part's; "" for a metric not registered."""
+    described = {metric.name: metric.description for metric in metrics_module.REGISTRY}
+    if key in described:
+        return described[key]
+    part, _, name = key.partition("_")
+    if part in metrics_module.AERIAL_PARTS and name in described:
+        return f"{metrics_module.AERIAL_PARTS[part]}: {described[name]}"
+    return ""
+
+
+def metric_names(metrics: dict[str, Any], main: tuple[str, ...] | None = None) -> list[str]:
     """The numeric top-level metric keys of one model's metrics that are neither noise
-    floors nor significance flags, the ``main`` ones first."""
+    floors nor significance flags, the ``main`` ones (default :func:`main_metrics`) first."""
+    main = main_metrics() if main is None else main
     extra = [key for key, value in metrics.items()
              if isinstance(key, str) and key not in main and number(value) is not None
              and not key.startswith((NOISE_FLOOR_PREFIX, SIGNIFICANT_PREFIX))]
@@ -75,9 +105,10 @@ def aerial_metrics(model: Any) -> dict[str, Any]:
     as ``final_k``, ``transmittance_k``, ``inscatter_k`` (``noise_floor_final_k`` for
     ``noise_floor_k``, ``significant_final_k`` for ``significant_k``); an image without its terms
     (an engine's) has the final ones only."""
-    parts = {"final": (model.metrics.get("by_mask") or {}).get("surfaces") or {}}
+    final, transmittance, inscatter = metrics_module.AERIAL_PARTS
+    parts = {final: (model.metrics.get("by_mask") or {}).get("surfaces") or {}}
     if model.aerial is not None:
-        parts |= {"transmittance": model.aerial.transmittance_metrics, "inscatter": model.aerial.inscatter_metrics}
+        parts |= {transmittance: model.aerial.transmittance_metrics, inscatter: model.aerial.inscatter_metrics}
     flat = {}
     for part, metrics in parts.items():
         for key, value in metrics.items():
@@ -89,21 +120,21 @@ def aerial_metrics(model: Any) -> dict[str, Any]:
 def leaderboard(results: list) -> dict[str, Any]:
     """Summarise the sky Cases of ``results`` (a list of ``CaseResult``) per model (module docstring).
 
-    Returns ``{"cases": number of Cases, "metrics": list(MAIN_METRICS), "models": [entry, ...]}``,
+    Returns ``{"cases": number of Cases, "metrics": list(main_metrics()), "models": [entry, ...]}``,
     each entry ``{"name", "covered", "not_covered", "not_covered_cases": [{"case", "reason"}],
     "mean", "max", "counted", "noise_floor", "significant", "significant_cases",
     "known_cases", "seconds"}``, sorted by mean rrmse.
     """
-    return _board([r for r in results if r.aerial is None], MAIN_METRICS, lambda model: model.metrics or {})
+    return _board([r for r in results if r.aerial is None], main_metrics(), lambda model: model.metrics or {})
 
 
 def aerial_leaderboard(results: list) -> dict[str, Any]:
     """Summarise the aerial Cases of ``results`` per model as ``leaderboard`` does, with the metrics
-    of ``aerial_metrics`` (:data:`AERIAL_METRICS` first), sorted by mean ``final_rrmse``; adds
+    of ``aerial_metrics`` (:func:`aerial_main_metrics` first), sorted by mean ``final_rrmse``; adds
     ``composite_floor`` ({"rrmse", "max_rrmse"}: mean and maximum over the Cases of the rrmse of
     ``CaseResult.composite_floor``, None without Cases)."""
     aerial = [r for r in results if r.aerial is not None]
-    board = _board(aerial, AERIAL_METRICS, aerial_metrics)
+    board = _board(aerial, aerial_main_metrics(), aerial_metrics)
     floors = [v for v in (number((r.composite_floor or {}).get("rrmse")) for r in aerial) if v is not None]
     board["composite_floor"] = {"rrmse": sum(floors) / len(floors) if floors else None,
                                 "max_rrmse": max(floors) if floors else None}
@@ -162,7 +193,7 @@ def format_leaderboard(board: dict[str, Any]) -> str:
     per main metric "mean (noise floor)", then the worst Case's value of the first metric (rrmse).
     A value followed by ``~`` was not significant (within the reference's noise) on at least one Case.
     """
-    metrics = board.get("metrics", list(MAIN_METRICS))
+    metrics = board.get("metrics", list(main_metrics()))
     header = ["#", "model", "cases"] + [f"{m} (noise)" for m in metrics] + [f"max {metrics[0]}"]
     rows = []
     for rank, entry in enumerate(board.get("models", []), start=1):

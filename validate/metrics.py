@@ -72,10 +72,21 @@ With a noise-free reference (s = 0) any error above float round-off (:data:`ROUN
 ``resolvable`` is False when ``noise_floor_rrmse`` > :data:`MAX_NOISE_RRMSE` (5 %): the
 reference is too noisy to tell models apart on that mask, and :func:`score` says so in its
 ``warnings``. A metric that cannot be computed is None, with the reason in ``undefined``.
+
+The registry
+------------
+:data:`REGISTRY` holds one :class:`Metric` per metric: its name, description (with units),
+value and noise-floor functions, significance rule (:data:`CHI2_TEST`, :data:`Z_TEST` or
+:data:`FACTOR_RULE`), the direction of "worse", and whether the leaderboards and regression
+checks use it. :func:`score`, :data:`METRICS`, ``leaderboard.MAIN_METRICS``/``AERIAL_METRICS``,
+``regression.METRICS`` and the report's metric columns are derived from it: a new metric is one
+entry there.
 """
 
 import hashlib
 import math
+from collections.abc import Callable
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -85,10 +96,6 @@ from skyref.atmosphere.models.base import negative_radiance, rec709_to_xyz_matri
 from skyref.errors import InputError
 from skyref.scenes.case import MODES
 from skyref.validate import masks as masks_module
-
-METRICS = ("rrmse", "mean_rel_err", "p95_rel_err", "luminance_err", "delta_uv_mean",
-           "delta_e2000_mean", "flip_mean")
-"""Every metric :func:`score` reports, each with ``noise_floor_<metric>`` and ``significant_<metric>``."""
 
 DARK_FRACTION = 1.0e-6
 """Pixels with Y_r ≤ this × the 95th percentile of Y_r over the main mask are left out of the
@@ -114,6 +121,64 @@ ROUNDOFF = 1.0e-9
 
 NOISE_SEED = 0x5C7EF
 """Seed of the noise realisation behind the realised noise floors."""
+
+AERIAL_PARTS = {"final": "the final image on the surface pixels",
+                "transmittance": "the transmittance on the surface pixels",
+                "inscatter": "the in-scattering on the surface pixels"}
+"""The parts of an aerial Case's score (``leaderboard.aerial_metrics``), in the aerial leaderboard's
+column order, and what each scores."""
+
+WORSE = ("larger", "magnitude")
+"""How a metric gets worse: as it grows, or as its magnitude grows (a signed bias)."""
+
+
+class Undefined(Exception):
+    """A metric cannot be computed on a mask; its message is the reason (``undefined``)."""
+
+
+@dataclass(frozen=True)
+class Significance:
+    """How a metric is judged significant against the reference's noise: ``decide(images, mask, value,
+    floor)`` → (significant, p-value or None); with ``p_value`` the block reports the p-value as
+    ``details.p_value_<metric>``."""
+
+    decide: Callable[["Images", np.ndarray, float, float], tuple[bool, float | None]]
+    p_value: bool = False
+
+
+@dataclass(frozen=True)
+class Metric:
+    """One metric of :func:`score`, everything the scoring, the leaderboards, regression checks, the
+    report and the scores JSON know of it (:data:`REGISTRY`).
+
+    ``value(images, mask)`` computes it from an :class:`Images` over a mask (raising
+    :class:`Undefined` with the reason where it cannot); ``floor(images, mask)`` its noise floor,
+    computed only where the value is defined (None when it cannot be); ``significance`` the rule of
+    ``significant_<name>``; ``worse`` one of :data:`WORSE`; ``leaderboard`` whether it is a column of
+    the sky leaderboard (and of each Case's metrics table), ``regression`` whether ``--baseline``
+    checks it, ``aerial`` the parts of :data:`AERIAL_PARTS` whose version of it is a column of the
+    aerial leaderboard (``final_<name>``, ...).
+    """
+
+    name: str
+    description: str
+    value: Callable[["Images", np.ndarray], float]
+    floor: Callable[["Images", np.ndarray], float | None]
+    significance: Significance
+    worse: str = "larger"
+    leaderboard: bool = False
+    regression: bool = False
+    aerial: tuple[str, ...] = ()
+
+    def __post_init__(self) -> None:
+        if self.worse not in WORSE:
+            raise ValueError(f"metric {self.name}: worse must be one of {WORSE}, not {self.worse!r}")
+        if not set(self.aerial) <= set(AERIAL_PARTS):
+            raise ValueError(f"metric {self.name}: aerial parts {self.aerial} not all in {tuple(AERIAL_PARTS)}")
+
+    def badness(self, value: float) -> float:
+        """``value`` on the scale where larger is worse: itself, or its magnitude."""
+        return abs(value) if self.worse == "magnitude" else value
 
 
 def check_model_image(image: Any, reference_radiance: Any, mode: str, valid: Any) -> np.ndarray:
@@ -168,10 +233,11 @@ def score(model_image: Any, reference_radiance: Any, reference_stderr: Any, dire
     Returns a JSON-serialisable dict: the main mask's block at the top level (mask ``sky`` for
     a sky reference, ``all`` for an aerial one, named under ``mask``), ``warnings`` (list of
     str), and ``by_mask`` {mask name: block} for every mask of ``validate.masks.masks``, the
-    main one included. A block holds each metric of :data:`METRICS`, ``noise_floor_<metric>``,
-    ``significant_<metric>``, ``resolvable``, ``undefined`` ({metric: reason} for each metric
-    that is None) and ``details`` ({``pixels``, ``rel_err_pixels``, ``p_value_rrmse``,
-    ``exposure_y``, ``dark_threshold_y``}; kept in a sub-dict so that the only numbers at a
+    main one included. A block holds each metric of :data:`REGISTRY` (in its order),
+    ``noise_floor_<metric>``, ``significant_<metric>``, ``resolvable``, ``undefined`` ({metric:
+    reason} for each metric that is None) and ``details`` ({``pixels``, ``rel_err_pixels``,
+    ``p_value_<metric>`` for each metric whose test has one (``p_value_rrmse``), ``exposure_y``,
+    ``dark_threshold_y``}; kept in a sub-dict so that the only numbers at a
     block's top level are metrics and noise floors). The formulas and rules are in the module
     docstring.
     """
@@ -190,7 +256,7 @@ def score(model_image: Any, reference_radiance: Any, reference_stderr: Any, dire
     model = np.where(scored[..., None], model, reference)
     stderr = np.where(scored[..., None], stderr, 0.0)
     noise = reference + stderr * np.random.default_rng(seed).standard_normal(reference.shape)
-    images = _Images(model, reference, stderr, noise, all_masks[main_name], flip)
+    images = Images(model, reference, stderr, noise, all_masks[main_name], flip)
 
     warnings = list(images.warnings)
     by_mask = {name: _block(images, mask) for name, mask in all_masks.items()}
@@ -208,8 +274,15 @@ def score(model_image: Any, reference_radiance: Any, reference_stderr: Any, dire
     return {"mask": main_name, **by_mask[main_name], "warnings": warnings, "by_mask": by_mask}
 
 
-class _Images:
-    """Per-pixel quantities of the whole image, computed once and averaged over each mask."""
+class Images:
+    """Per-pixel quantities of the whole image, computed once and averaged over each mask by the
+    metrics of :data:`REGISTRY`: ``model``, ``reference``, ``stderr``, (H, W, 3) in the mode's units
+    (the reference and a zero stderr on the pixels not scored); ``y_m``, ``y_r``, ``sigma_y`` (H, W)
+    the luminance-like Y of model and reference and the standard error of Y_r; ``lit`` (H, W) bool
+    (Y_r > ``dark_threshold_y``); ``exposure_y`` the Y that maps to L* = 100; ``delta_uv``,
+    ``delta_e``, ``flip`` (H, W) the per-pixel Δu′v′ (NaN where undefined), CIEDE2000 and FLIP maps,
+    each with its ``*_noise`` map of the noise realisation (``delta_e``, ``flip`` None with their
+    ``*_reason`` when not computed)."""
 
     def __init__(self, model, reference, stderr, noise, main_mask, flip):
         self.warnings: list[str] = []
@@ -241,30 +314,33 @@ class _Images:
             self.flip_noise = _cached_noise_flip_map(reference, noise)
 
 
-def _block(images: _Images, mask: np.ndarray) -> dict[str, Any]:
+def _block(images: Images, mask: np.ndarray) -> dict[str, Any]:
     """Metrics, noise floors and significance over one mask (see the module docstring)."""
-    details: dict[str, Any] = {"pixels": int(mask.sum()), "rel_err_pixels": 0, "p_value_rrmse": None,
-                               "exposure_y": images.exposure_y, "dark_threshold_y": images.dark_threshold_y}
-    values: dict[str, float | None] = dict.fromkeys(METRICS)
-    floors: dict[str, float | None] = dict.fromkeys(METRICS)
-    significant: dict[str, bool | None] = dict.fromkeys(METRICS)
+    details: dict[str, Any] = {"pixels": int(mask.sum()), "rel_err_pixels": int((mask & images.lit).sum())}
+    details |= {f"p_value_{metric.name}": None for metric in REGISTRY if metric.significance.p_value}
+    details |= {"exposure_y": images.exposure_y, "dark_threshold_y": images.dark_threshold_y}
+    names = [metric.name for metric in REGISTRY]
+    values: dict[str, float | None] = dict.fromkeys(names)
+    floors: dict[str, float | None] = dict.fromkeys(names)
+    significant: dict[str, bool | None] = dict.fromkeys(names)
     undefined: dict[str, str] = {}
-    if not details["pixels"]:
-        undefined = dict.fromkeys(METRICS, "empty mask")
-    else:
-        details["p_value_rrmse"] = _rrmse(images, mask, values, floors, significant, undefined)
-        details["rel_err_pixels"] = _luminance(images, mask, values, floors, significant, undefined)
-        _chromaticity_error(images, mask, values, floors, undefined)
-        _map_mean("delta_e2000_mean", images.delta_e, images.delta_e_noise, images.delta_e_reason,
-                  mask, values, floors, undefined)
-        _map_mean("flip_mean", images.flip, images.flip_noise, images.flip_reason,
-                  mask, values, floors, undefined)
-        for name in ("mean_rel_err", "p95_rel_err", "delta_uv_mean", "delta_e2000_mean", "flip_mean"):
-            if values[name] is not None and floors[name] is not None:
-                significant[name] = bool(values[name] > max(SIGNIFICANCE_FACTOR * floors[name], ROUNDOFF))
+    for metric in REGISTRY:
+        if not details["pixels"]:
+            undefined[metric.name] = "empty mask"
+            continue
+        try:
+            value = values[metric.name] = metric.value(images, mask)
+        except Undefined as reason:
+            undefined[metric.name] = str(reason)
+            continue
+        floor = floors[metric.name] = metric.floor(images, mask)
+        if floor is not None:
+            significant[metric.name], p_value = metric.significance.decide(images, mask, value, floor)
+            if metric.significance.p_value:
+                details[f"p_value_{metric.name}"] = p_value
     block: dict[str, Any] = dict(values)
-    block |= {f"noise_floor_{name}": floors[name] for name in METRICS}
-    block |= {f"significant_{name}": significant[name] for name in METRICS}
+    block |= {f"noise_floor_{name}": floors[name] for name in names}
+    block |= {f"significant_{name}": significant[name] for name in names}
     floor = floors["rrmse"]
     block["resolvable"] = bool(floor is not None and floor <= MAX_NOISE_RRMSE)
     block["undefined"] = undefined
@@ -272,71 +348,149 @@ def _block(images: _Images, mask: np.ndarray) -> dict[str, Any]:
     return block
 
 
-def _rrmse(images, mask, values, floors, significant, undefined) -> float | None:
-    """rrmse, its closed-form noise floor and its Satterthwaite χ² test; returns the p-value."""
+# --- the metrics: value and noise floor of each over a mask ----------------------------------
+
+def _rrmse_sums(images: Images, mask: np.ndarray) -> tuple[float, float, np.ndarray]:
+    """(Σ Σ_c (m − r)², Σ Σ_c r², s² per pixel and channel) over the mask."""
     error2 = float(np.sum((images.model[mask] - images.reference[mask]) ** 2))
     reference2 = float(np.sum(images.reference[mask] ** 2))
-    variances = images.stderr[mask] ** 2
-    variance = float(np.sum(variances))
+    return error2, reference2, images.stderr[mask] ** 2
+
+
+def _rrmse(images: Images, mask: np.ndarray) -> float:
+    error2, reference2, _ = _rrmse_sums(images, mask)
     if reference2 <= 0.0:
-        undefined["rrmse"] = "the reference is zero on the mask"
-        return None
-    values["rrmse"] = math.sqrt(error2 / reference2)
-    floors["rrmse"] = math.sqrt(variance / reference2)
+        raise Undefined("the reference is zero on the mask")
+    return math.sqrt(error2 / reference2)
+
+
+def _rrmse_floor(images: Images, mask: np.ndarray) -> float:
+    _, reference2, variances = _rrmse_sums(images, mask)
+    return math.sqrt(float(np.sum(variances)) / reference2)
+
+
+def _relative_luminance(images: Images, mask: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """((Y_m − Y_r) / Y_r, σ_Y / Y_r) on the mask's lit pixels; Undefined if none is lit."""
+    lit = mask & images.lit
+    if not lit.any():
+        raise Undefined(f"no pixel with reference Y above {DARK_FRACTION:g} × its 95th percentile")
+    y_r = images.y_r[lit]
+    return (images.y_m[lit] - y_r) / y_r, images.sigma_y[lit] / y_r
+
+
+def _mean_rel_err(images: Images, mask: np.ndarray) -> float:
+    return float(np.mean(np.abs(_relative_luminance(images, mask)[0])))
+
+
+def _mean_rel_err_floor(images: Images, mask: np.ndarray) -> float:
+    return float(math.sqrt(2.0 / math.pi) * np.mean(_relative_luminance(images, mask)[1]))
+
+
+def _p95_rel_err(images: Images, mask: np.ndarray) -> float:
+    return float(np.percentile(np.abs(_relative_luminance(images, mask)[0]), 95.0))
+
+
+def _p95_rel_err_floor(images: Images, mask: np.ndarray) -> float:
+    return _half_normal_mixture_quantile(_relative_luminance(images, mask)[1], 0.95)
+
+
+def _luminance_err(images: Images, mask: np.ndarray) -> float:
+    return float(np.mean(_relative_luminance(images, mask)[0]))
+
+
+def _luminance_err_floor(images: Images, mask: np.ndarray) -> float:
+    spread = _relative_luminance(images, mask)[1]
+    return float(math.sqrt(np.sum(spread**2)) / spread.size)
+
+
+def _delta_uv_mean(images: Images, mask: np.ndarray) -> float:
+    usable = mask & images.lit & np.isfinite(images.delta_uv)
+    if not usable.any():
+        raise Undefined("no lit pixel with a defined chromaticity in both images")
+    return float(np.mean(images.delta_uv[usable]))
+
+
+def _delta_uv_mean_floor(images: Images, mask: np.ndarray) -> float | None:
+    noisy = mask & images.lit & np.isfinite(images.delta_uv_noise)
+    return float(np.mean(images.delta_uv_noise[noisy])) if noisy.any() else None
+
+
+def _map_mean(error_map: np.ndarray | None, reason: str | None, mask: np.ndarray) -> float:
+    """Mean of a per-pixel map over the mask; Undefined(``reason``) without a map."""
+    if error_map is None:
+        raise Undefined(reason)
+    return float(np.mean(error_map[mask]))
+
+
+def _delta_e2000_mean(images: Images, mask: np.ndarray) -> float:
+    return _map_mean(images.delta_e, images.delta_e_reason, mask)
+
+
+def _delta_e2000_mean_floor(images: Images, mask: np.ndarray) -> float:
+    return _map_mean(images.delta_e_noise, images.delta_e_reason, mask)
+
+
+def _flip_mean(images: Images, mask: np.ndarray) -> float:
+    return _map_mean(images.flip, images.flip_reason, mask)
+
+
+def _flip_mean_floor(images: Images, mask: np.ndarray) -> float:
+    return _map_mean(images.flip_noise, images.flip_reason, mask)
+
+
+# --- significance ------------------------------------------------------------------------
+
+def _chi2_test(images: Images, mask: np.ndarray, value: float, floor: float) -> tuple[bool, float]:
+    """rrmse's Satterthwaite χ² test of "m − r is the reference's noise", and the rrmse margin."""
+    error2, _, variances = _rrmse_sums(images, mask)
+    variance = float(np.sum(variances))
     if variance > 0.0:
         fourth = float(np.sum(variances**2))
         scale, dof = fourth / variance, variance**2 / fourth
         p_value = float(stats.chi2.sf(error2 / scale, dof))
     else:
         p_value = 0.0 if error2 > 0.0 else 1.0
-    significant["rrmse"] = bool(p_value < SIGNIFICANCE_ALPHA
-                                and values["rrmse"] > max(RRMSE_MARGIN * floors["rrmse"], ROUNDOFF))
-    return p_value
+    return bool(p_value < SIGNIFICANCE_ALPHA and value > max(RRMSE_MARGIN * floor, ROUNDOFF)), p_value
 
 
-def _luminance(images, mask, values, floors, significant, undefined) -> int:
-    """mean/p95 relative and signed luminance errors with their closed-form floors; returns
-    the number of lit pixels used."""
-    lit = mask & images.lit
-    count = int(lit.sum())
-    if not count:
-        for name in ("mean_rel_err", "p95_rel_err", "luminance_err"):
-            undefined[name] = f"no pixel with reference Y above {DARK_FRACTION:g} × its 95th percentile"
-        return 0
-    y_r = images.y_r[lit]
-    relative = (images.y_m[lit] - y_r) / y_r
-    spread = images.sigma_y[lit] / y_r
-    values["mean_rel_err"] = float(np.mean(np.abs(relative)))
-    values["p95_rel_err"] = float(np.percentile(np.abs(relative), 95.0))
-    values["luminance_err"] = float(np.mean(relative))
-    floors["mean_rel_err"] = float(math.sqrt(2.0 / math.pi) * np.mean(spread))
-    floors["p95_rel_err"] = _half_normal_mixture_quantile(spread, 0.95)
-    floors["luminance_err"] = float(math.sqrt(np.sum(spread**2)) / count)
+def _z_test(images: Images, mask: np.ndarray, value: float, floor: float) -> tuple[bool, None]:
+    """A signed bias against its standard error ``floor``, two-sided at :data:`SIGNIFICANCE_ALPHA`."""
     z = float(stats.norm.isf(SIGNIFICANCE_ALPHA / 2.0))
-    threshold = max(z * floors["luminance_err"], ROUNDOFF)
-    significant["luminance_err"] = bool(abs(values["luminance_err"]) > threshold)
-    return count
+    return bool(abs(value) > max(z * floor, ROUNDOFF)), None
 
 
-def _chromaticity_error(images, mask, values, floors, undefined) -> None:
-    """Mean Δu′v′ over the lit pixels with defined chromaticities, and its realised floor."""
-    usable = mask & images.lit & np.isfinite(images.delta_uv)
-    if not usable.any():
-        undefined["delta_uv_mean"] = "no lit pixel with a defined chromaticity in both images"
-        return
-    values["delta_uv_mean"] = float(np.mean(images.delta_uv[usable]))
-    noisy = mask & images.lit & np.isfinite(images.delta_uv_noise)
-    if noisy.any():
-        floors["delta_uv_mean"] = float(np.mean(images.delta_uv_noise[noisy]))
+def _factor_rule(images: Images, mask: np.ndarray, value: float, floor: float) -> tuple[bool, None]:
+    """Above :data:`SIGNIFICANCE_FACTOR` × the noise floor."""
+    return bool(value > max(SIGNIFICANCE_FACTOR * floor, ROUNDOFF)), None
 
 
-def _map_mean(name, error_map, noise_map, reason, mask, values, floors, undefined) -> None:
-    """Mean of a per-pixel error map (and of its noise realisation) over the mask."""
-    if error_map is None:
-        undefined[name] = reason
-        return
-    values[name] = float(np.mean(error_map[mask]))
-    floors[name] = float(np.mean(noise_map[mask]))
+CHI2_TEST = Significance(_chi2_test, p_value=True)
+Z_TEST = Significance(_z_test)
+FACTOR_RULE = Significance(_factor_rule)
+
+REGISTRY: tuple[Metric, ...] = (
+    Metric("rrmse", "relative RMS error over pixels and channels, √ΣΣ_c(m−r)² / √ΣΣ_c r² (fraction)",
+           _rrmse, _rrmse_floor, CHI2_TEST, leaderboard=True, regression=True,
+           aerial=("final", "transmittance", "inscatter")),
+    Metric("mean_rel_err", "mean relative luminance error |Y_m−Y_r| / Y_r over the lit pixels (fraction)",
+           _mean_rel_err, _mean_rel_err_floor, FACTOR_RULE, leaderboard=True, regression=True,
+           aerial=("final", "inscatter")),
+    Metric("p95_rel_err", "95th percentile of |Y_m−Y_r| / Y_r over the lit pixels (fraction)",
+           _p95_rel_err, _p95_rel_err_floor, FACTOR_RULE, leaderboard=True, regression=True),
+    Metric("luminance_err", "mean signed luminance error (Y_m−Y_r) / Y_r over the lit pixels (fraction, "
+           "+ = too bright)", _luminance_err, _luminance_err_floor, Z_TEST, worse="magnitude"),
+    Metric("delta_uv_mean", "mean CIE 1976 chromaticity distance Δu′v′ over the lit pixels (u′v′ units)",
+           _delta_uv_mean, _delta_uv_mean_floor, FACTOR_RULE),
+    Metric("delta_e2000_mean", "mean CIEDE2000 colour difference after one common exposure (ΔE₀₀)",
+           _delta_e2000_mean, _delta_e2000_mean_floor, FACTOR_RULE, leaderboard=True, regression=True),
+    Metric("flip_mean", "mean HDR-FLIP error of the image (0 identical … 1)",
+           _flip_mean, _flip_mean_floor, FACTOR_RULE, leaderboard=True, regression=True),
+)
+"""Every metric :func:`score` reports, in the order of its output: a new metric is one entry here."""
+
+METRICS = tuple(metric.name for metric in REGISTRY)
+"""Every metric :func:`score` reports, each with ``noise_floor_<metric>`` and ``significant_<metric>``
+(derived from :data:`REGISTRY`)."""
 
 
 def _half_normal_mixture_quantile(spread: np.ndarray, level: float) -> float:

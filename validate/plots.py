@@ -235,7 +235,8 @@ def curve_plot(result, curve: str, models: Sequence[str] | None = None) -> bytes
     curves = {}
     for i, name in enumerate(names):
         model = result.models[name]
-        if model.not_covered is None and model.image is not None and np.shape(model.image) == result.reference.radiance.shape:
+        if (model.not_covered is None and model.image is not None
+                and np.shape(model.image) == result.reference.radiance.shape):
             curves[name] = (i, np.asarray(model.image, dtype=np.float64).reshape(-1, 3)[index])
     figure = Figure(figsize=(11, 3.3), dpi=DPI)
     figure.subplots_adjust(left=0.085, right=0.83, bottom=0.16, top=0.84, wspace=0.28)

@@ -1,10 +1,11 @@
-"""Regression verdicts: has a model got worse than a baseline scores JSON?
+"""Regression verdicts: whether a model got worse than a baseline scores JSON.
 
-A metric regresses when it grows by more than its tolerance,
-``max(relative · |old|, k · noise_floor)``: a change smaller than the references' own
-noise (the metric's ``noise_floor_*``) or than a small relative slack is not a
-regression. Works on the JSON of ``skyref score`` (one reference) and of
-``skyref suite`` (many).
+A metric regresses when it gets worse (grows, or for a signed metric grows in magnitude:
+its registry entry's ``worse``) by more than its tolerance, ``max(relative · |old|, k ·
+noise_floor)``: a change smaller than the references' own noise (the metric's
+``noise_floor_*``) or than a small relative slack is not a regression. The metrics checked
+are those of ``metrics.REGISTRY`` marked ``regression``. Works on the JSON of ``skyref score``
+(one reference) and of ``skyref suite`` (many).
 """
 
 import json
@@ -13,9 +14,16 @@ from pathlib import Path
 from typing import Any
 
 from skyref.errors import InputError
+from skyref.validate import metrics as metrics_module
 
-#: Metrics checked (all are errors: larger is worse).
-METRICS = ("rrmse", "mean_rel_err", "p95_rel_err", "delta_e2000_mean", "flip_mean")
+
+def checked_metrics() -> tuple[metrics_module.Metric, ...]:
+    """The registered metrics that regression checks, in registry order."""
+    return tuple(metric for metric in metrics_module.REGISTRY if metric.regression)
+
+
+#: Names of the metrics checked (derived from the registry).
+METRICS = tuple(metric.name for metric in checked_metrics())
 RELATIVE = 0.02
 NOISE_FACTOR = 2.0
 
@@ -69,12 +77,13 @@ def regressions(scores: dict[str, Any], baseline: dict[str, Any]) -> list[Regres
             if not old:
                 continue
             new = current.get(case, {}).get(model, {}).get("metrics") or {}
-            for metric in METRICS:
-                if old.get(metric) is None:
+            for metric in checked_metrics():
+                name = metric.name
+                if old.get(name) is None:
                     continue
-                tolerance = max(RELATIVE * abs(old[metric]), NOISE_FACTOR * (old.get(f"noise_floor_{metric}") or 0.0))
-                value = new.get(metric)
+                tolerance = max(RELATIVE * abs(old[name]), NOISE_FACTOR * (old.get(f"noise_floor_{name}") or 0.0))
+                value = new.get(name)
                 value = float("inf") if value is None else value
-                if value - old[metric] > tolerance:
-                    found.append(Regression(case, model, metric, old[metric], value, tolerance))
+                if metric.badness(value) - metric.badness(old[name]) > tolerance:
+                    found.append(Regression(case, model, name, old[name], value, tolerance))
     return found

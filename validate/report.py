@@ -63,8 +63,9 @@ from skyref.validate import compare, paper_figures, plots, sunlight_report, vali
 from skyref.validate.aerial import surface_pixels
 from skyref.validate.experiments import report as experiments_report
 from skyref.validate.experiments.result import read_results
-from skyref.validate.leaderboard import (MAIN_METRICS, NOISE_FLOOR_PREFIX, NOT_SCORED, SIGNIFICANT_PREFIX,
-                                         aerial_leaderboard, aerial_metrics, leaderboard, number)
+from skyref.validate.leaderboard import (NOISE_FLOOR_PREFIX, NOT_SCORED, SIGNIFICANT_PREFIX, aerial_leaderboard,
+                                         aerial_metrics, leaderboard, main_metrics, number)
+from skyref.validate.leaderboard import description as metric_description
 
 REPORT_NAME = "report.html"
 """The file name used when ``write_report`` is given a folder."""
@@ -79,7 +80,8 @@ IMAGE_CHECK_SCRIPT = (
     "document.body.setAttribute('data-images-ok',b===0?'true':'false');});"
 )
 
-#: Makes every ``table.sortable`` sort its body rows by a column when that header is clicked:
+#: Makes every ``table.sortable`` sort its body rows by a column when that header is clicked (a header's
+#: own title, a metric's description, is kept, with "(click to sort)" after it):
 #: ascending first, then descending; by ``data-value`` as numbers where the cell has one (an empty
 #: one, no value, sorts last either way), else by the cell's text.
 SORT_SCRIPT = r"""(function(){
@@ -94,7 +96,8 @@ function sort(table,column,th){var body=table.tBodies[0],rows=Array.prototype.sl
  Array.prototype.forEach.call(th.parentNode.cells,function(h){h.removeAttribute('aria-sort');});
  th.setAttribute('aria-sort',up?'ascending':'descending');}
 Array.prototype.forEach.call(document.querySelectorAll('table.sortable'),function(table){
- Array.prototype.forEach.call(table.tHead.rows[0].cells,function(th,column){th.title='sort by this column';
+ Array.prototype.forEach.call(table.tHead.rows[0].cells,function(th,column){
+  th.title=th.title?th.title+' (click to sort)':'sort by this column';
   th.addEventListener('click',function(){sort(table,column,th);});});});})();"""
 
 STYLE = """
@@ -236,7 +239,7 @@ def _leaderboard_section(board: dict[str, Any], section_id: str, title: str, not
                          descriptions: dict[str, str]) -> str:
     """A leaderboard table (sortable) with its notes; a model's description is its name's tooltip."""
     metrics = board["metrics"]
-    head = "".join(f"<th>{escape(m)}</th>" for m in metrics)
+    head = "".join(_metric_th(m) for m in metrics)
     rows = []
     for rank, entry in enumerate(board["models"], start=1):
         name = str(entry["name"])
@@ -532,13 +535,14 @@ def _metrics_table(result, order: list[str]) -> str:
                and result.models[name].not_covered is None and result.models[name].image is not None]
     if not covered:
         return '<p class="small">No model covers this Case.</p>'
-    head = "<th>model</th>" + "".join(f"<th>{escape(m)}</th>" for m in MAIN_METRICS) + "<th>seconds</th>"
+    columns = main_metrics()
+    head = "<th>model</th>" + "".join(_metric_th(m) for m in columns) + "<th>seconds</th>"
     rows, details = [], []
     for name in covered:
         model = result.models[name]
         metrics = model.metrics or {}
         cells = [f"<td>{escape(str(name))}</td>"]
-        cells += [_num_td(metrics.get(metric), _metric_cell(metrics, metric)) for metric in MAIN_METRICS]
+        cells += [_num_td(metrics.get(metric), _metric_cell(metrics, metric)) for metric in columns]
         cells.append(_num_td(model.seconds, _number(model.seconds)))
         rows.append("<tr>" + "".join(cells) + "</tr>")
         details.append(f"<details><summary>all metrics of {escape(str(name))}</summary>"
@@ -621,6 +625,13 @@ def _num_td(value: Any, html: str) -> str:
     """A numeric table cell showing ``html``, sorted by ``value`` ("" when it has none: sorts last)."""
     finite = number(value)
     return f'<td class="num" data-value="{"" if finite is None else repr(finite)}">{html}</td>'
+
+
+def _metric_th(key: str) -> str:
+    """A metric's column head, its registry description (``leaderboard.description``) as the tooltip."""
+    description = metric_description(key)
+    title = f' title="{escape(description)}"' if description else ""
+    return f"<th{title}>{escape(key)}</th>"
 
 
 def _name_td(name: str, descriptions: dict[str, str]) -> str:

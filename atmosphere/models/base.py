@@ -1,26 +1,14 @@
 """What a sky model is: the interface every analytic or real-time model implements.
 
 A model evaluates the same Case a reference was rendered from, on the same pixels,
-in the same mode and units (DESIGN.md, "Radiometry and units"). It needs from the
-Case only ``atmosphere``, ``sun_direction`` (unit vector toward the sun, observer
-frame: +Z zenith, azimuth from +X toward +Y), ``sun_elevation`` (rad),
-``observer_altitude`` (m), ``mode`` and ``wavelengths``: any object with those works.
-
-Methods (implement those in ``capabilities``; numpy, vectorised over pixels):
-- ``sky_radiance(case, directions)``: directions (..., 3) unit vectors → radiance
-  (..., 3) in the mode's units. NaN directions (pixels that are not sky) give NaN.
-- ``aerial_perspective(case, directions, distance)``: distance (...) in m →
-  (transmittance (..., 3), inscattered radiance (..., 3)); the radiance of a
-  surface seen at that distance is ``surface·transmittance + inscatter``. In rgb mode
-  the transmittance is the view segment's T at each channel's wavelength; in spectral
-  mode it is rgb(E_TOA·T)/rgb(E_TOA), the linear Rec.709 of the ASTM G173
-  top-of-atmosphere sun attenuated along the segment over that of the sun (the colour
-  the segment gives that sunlight). References use the same convention for their
-  ``transmittance.*`` channels (CONTRACT.md), so model and reference compare like for like.
-- ``sun_transmittance(case)`` → (nλ,) transmittance of direct sunlight from the top
-  of the atmosphere to the observer at ``case.wavelengths``.
-A model that cannot serve a Case raises ``NotCovered`` with the reason, instead of
-returning zeros.
+in the same mode and units (DESIGN.md, "Radiometry and units"). What it may read from
+the Case is :class:`CaseLike` (``scenes.case.Case`` is one; any object with those
+attributes works). What it must have is :class:`Model` (``name``, ``description``,
+``capabilities``) and, for each capability, the method of its protocol: :class:`SkyModel`
+(``sky_radiance``), :class:`AerialModel` (``aerial_perspective``), :class:`SunModel`
+(``sun_transmittance``); numpy, vectorised over pixels. A model that cannot serve a Case
+raises ``NotCovered`` with the reason, instead of returning zeros. ``contract.check_contract``
+(``skyref check-model``) tests a model against these rules on small Cases.
 
 Checks (``check_model``, ``model_call``, ``checked_output``). An object is a model when it has a
 non-empty string ``name``, a string ``description``, ``capabilities`` a set of names from
@@ -37,10 +25,11 @@ finite and ≥ 0. A model that raises (anything but ``NotCovered``) or breaks th
 from collections.abc import Iterator
 from contextlib import contextmanager
 from functools import lru_cache
-from typing import Any, Protocol
+from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
 
+from skyref.atmosphere.atmosphere import Atmosphere
 from skyref.atmosphere.spectrum import cie_xyz, rec709_to_xyz, solar_irradiance, xyz_to_rec709
 from skyref.errors import InputError, ModelError, interruption, nearest, one_line
 
@@ -67,12 +56,91 @@ class NotCovered(Exception):
         super().__init__(f"{model}: {reason}")
 
 
-class SkyModel(Protocol):
+@runtime_checkable
+class CaseLike(Protocol):
+    """What a model reads from a Case (``scenes.case.Case``): nothing about the camera, the scene
+    or the renderer, which only the scoring reads."""
+
+    @property
+    def atmosphere(self) -> Atmosphere:
+        """The planet and its constituents (``atmosphere.atmosphere.Atmosphere``)."""
+
+    @property
+    def sun_direction(self) -> np.ndarray:
+        """(3,) unit vector toward the sun, observer frame: +Z zenith, azimuth from +X toward +Y."""
+
+    @property
+    def sun_elevation(self) -> float:
+        """The sun's elevation above the horizon (rad, −π/2..π/2)."""
+
+    @property
+    def observer_altitude(self) -> float:
+        """The observer's altitude above the ground (m, ≥ 0)."""
+
+    @property
+    def mode(self) -> str:
+        """"rgb" (radiance per unit top-of-atmosphere solar irradiance at 680/550/440 nm, sr⁻¹) or
+        "spectral" (linear Rec.709 of the spectral radiance under the ASTM G173 sun, W m⁻² sr⁻¹)."""
+
+    @property
+    def wavelengths(self) -> np.ndarray:
+        """(nλ,) the mode's wavelengths (nm): the three rgb channels (R, G, B) or the spectral bands."""
+
+
+@runtime_checkable
+class Model(Protocol):
+    """What every model has: a non-empty ``name`` (unique among the models scored together), a
+    ``description`` (one paragraph: the method, its source, what it ignores) and ``capabilities``,
+    a set of names from :data:`CAPABILITIES`, each with its protocol's method. A model that fits
+    itself to a reference also has ``needs_reference = True`` and ``fitted_to(reference, case,
+    directions)`` → the fitted model (``fog.FogFit``)."""
+
     name: str
     description: str
     capabilities: frozenset[str]
 
-    def sky_radiance(self, case: Any, directions: np.ndarray) -> np.ndarray: ...
+
+@runtime_checkable
+class SkyModel(Model, Protocol):
+    """The :data:`SKY` capability."""
+
+    def sky_radiance(self, case: CaseLike, directions: np.ndarray) -> np.ndarray:
+        """Radiance (..., 3) in the Case's mode units seen along ``directions`` (..., 3), unit
+        vectors in the observer frame (+Z zenith). A NaN direction (a pixel that is not sky) gives
+        NaN in its row and nothing else changes; a direction below the horizon gives what the
+        model sees there (e.g. a black ground) or NaN if it defines nothing there. Raises
+        ``NotCovered`` for a Case it does not describe (e.g. the sun below the horizon for a model
+        without twilight, a planet it was not fitted for), never a black or NaN sky instead."""
+
+
+@runtime_checkable
+class AerialModel(Model, Protocol):
+    """The :data:`AERIAL` capability."""
+
+    def aerial_perspective(self, case: CaseLike, directions: np.ndarray,
+                           distance: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(transmittance (..., 3), in-scattered radiance (..., 3) in the mode's units) of a
+        surface at ``distance`` (..., m, ≥ 0 or inf; broadcast to the directions' shape) along
+        ``directions`` (..., 3): the surface's radiance L0 is seen as L0·transmittance + inscatter.
+        In rgb mode the transmittance is the view segment's T at each channel's wavelength; in
+        spectral mode rgb(E_TOA·T)/rgb(E_TOA), the Rec.709 of the ASTM G173 top-of-atmosphere sun
+        through the segment over that of the sun (``aerial_in_mode``; the references'
+        ``transmittance.*`` channels, CONTRACT.md). A NaN direction or distance gives NaN in its
+        row of both. No air: transmittance 1, inscatter 0. ``NotCovered`` as for ``sky_radiance``."""
+
+
+@runtime_checkable
+class SunModel(Model, Protocol):
+    """The :data:`SUN` capability."""
+
+    def sun_transmittance(self, case: CaseLike) -> np.ndarray:
+        """(nλ,) transmittance (0..1) of direct sunlight from the top of the atmosphere to the
+        observer at ``case.wavelengths`` (0 where the planet hides the sun, 1 without air).
+        ``NotCovered`` where the model is undefined (e.g. an air-mass fit below the horizon)."""
+
+
+#: The protocol of each capability.
+PROTOCOLS = {SKY: SkyModel, AERIAL: AerialModel, SUN: SunModel}
 
 
 def mode_radiance(case: Any, per_unit_irradiance: np.ndarray) -> np.ndarray:

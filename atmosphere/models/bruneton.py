@@ -84,9 +84,9 @@ import numpy as np
 
 from skyref.atmosphere.models import bruneton_tables as bt
 from skyref.atmosphere.models.base import AERIAL, SKY, SUN, SpectralModel, unit_directions, valid_directions
-from skyref.atmosphere.models.hoffman_preetham import checked_distances
+from skyref.atmosphere.models.common import checked_distances
 from skyref.atmosphere.models.tables import cached_tables, table_key
-from skyref.atmosphere.planet import _segment
+from skyref.atmosphere.planet import air_segment
 from skyref.atmosphere.spectrum import VISIBLE_RANGE_NM
 from skyref.errors import InputError
 
@@ -193,7 +193,7 @@ def _observer_rays(p: bt.Parameters, case: Any, directions: np.ndarray) -> tuple
     r0 = p.bottom_radius + h0
     sun = np.asarray(case.sun_direction, dtype=float)
     mu0 = np.clip(directions[:, 2], -1.0, 1.0)
-    enter, leave = _segment(np.full(mu0.shape, h0), mu0, p.bottom_radius, p.top_radius - p.bottom_radius)
+    enter, leave = air_segment(np.full(mu0.shape, h0), mu0, p.bottom_radius, p.top_radius - p.bottom_radius)
     enters = np.isfinite(enter)
     mu0, enter, leave = mu0[enters], enter[enters], leave[enters]
     nu = np.clip(directions[enters] @ sun, -1.0, 1.0)

@@ -71,7 +71,8 @@ constituents; scatterers with a ``RayleighPhase`` form the Rayleigh group, the o
 group, and each group's phase function is its constituents' own, evaluated at render time for
 single scattering and inside J for the higher orders (the implementation hard-codes
 3/(16π)(1 + ν²) and Cornette–Shanks). An atmosphere whose groups hold more than one distinct
-phase function is not covered.
+phase function is not covered. An atmosphere without constituents (no air) is tabulated as one
+exponential profile of zero coefficients: a black sky, transmittance 1, the sunlit ground.
 """
 
 import os
@@ -81,9 +82,10 @@ from typing import Any
 
 import numpy as np
 
+from skyref.atmosphere.density import ExponentialDensity
 from skyref.atmosphere.models.base import NotCovered
 from skyref.atmosphere.models.bruneton_sums import bilinear_sample_sums, linear_sample_sums
-from skyref.atmosphere.models.nishita import _optics
+from skyref.atmosphere.models.common import Optics, profile_optics
 from skyref.atmosphere.phase import IsotropicPhase, PhaseFunction, RayleighPhase
 
 NAME = "bruneton-2017"
@@ -157,7 +159,9 @@ def parameters(atmosphere: Any, wavelengths: np.ndarray, sizes: Sizes, max_sun_z
     """``Parameters`` of ``atmosphere`` at ``wavelengths`` (nm); angles in rad. Raises NotCovered
     when a scattering group has more than one distinct phase function."""
     wavelengths = np.asarray(wavelengths, dtype=float)
-    optics = _optics(atmosphere, wavelengths)
+    optics = profile_optics(atmosphere, wavelengths)
+    if not optics.profiles:  # no air: the tables need one profile (module docstring)
+        optics = Optics((ExponentialDensity(8000.0),), np.zeros((1, len(wavelengths))), (), np.array([]))
     groups = {"Rayleigh": [], "Mie": []}
     for p, beta, phase in optics.scatterers:
         groups["Rayleigh" if isinstance(phase, RayleighPhase) else "Mie"].append((p, beta, phase))

@@ -58,8 +58,8 @@ from typing import Any
 import numpy as np
 
 from skyref.atmosphere.models.base import AERIAL, SKY, NotCovered, mode_radiance, unit_directions, valid_directions
-from skyref.atmosphere.models.hoffman_preetham import (checked_distances, observer_coefficients,
-                                                       sky_distance, sun_irradiance_at_observer)
+from skyref.atmosphere.models.common import checked_distances
+from skyref.atmosphere.models.hoffman_preetham import observer_coefficients, sky_distance, sun_irradiance_at_observer
 from skyref.atmosphere.spectrum import RGB_WAVELENGTHS
 from skyref.errors import InputError, finite, non_negative, positive
 
@@ -192,7 +192,7 @@ class Fog:
                        "path), colour = the single-scattering albedo times the sun at the observer over 4 pi.")
 
     def resolved(self, case: Any) -> "Fog":
-        """This fog with every None parameter filled in from ``case`` (module docstring)."""
+        """The fog with every None parameter of this one filled in from ``case`` (module docstring)."""
         fields = {}
         if self.colour is None:
             fields["colour"] = tuple(default_colour(case))

@@ -112,12 +112,12 @@ from typing import Any
 
 import numpy as np
 
-from skyref.atmosphere.models.base import AERIAL, SKY, SUN, aerial_in_mode, mode_radiance, unit_directions, valid_directions
+from skyref.atmosphere.models.base import (AERIAL, SKY, SUN, aerial_in_mode, mode_radiance, unit_directions,
+                                           valid_directions)
+from skyref.atmosphere.models.common import Optics, checked_distances, profile_optics
 from skyref.atmosphere.models.hillaire_march import bilinear_lookups, scattered_luminance, trilinear_lookups
-from skyref.atmosphere.models.hoffman_preetham import checked_distances
-from skyref.atmosphere.models.nishita import _optics, _Optics
 from skyref.atmosphere.models.tables import cached_tables
-from skyref.atmosphere.planet import _ground_distance, _line_crossings, _radius, _rise, _segment
+from skyref.atmosphere.planet import ground_hit, line_crossings, radius_after, rise_after, air_segment
 from skyref.errors import InputError
 
 NAME = "hillaire-2020"
@@ -190,7 +190,7 @@ class Tables:
     transmittance LUT, ``multiple`` (32, 32, nλ) the multiple-scattering LUT Ψ_ms (sr⁻¹), None when
     multiple scattering is off. Per-wavelength values are float32, as a GPU's textures."""
 
-    optics: _Optics
+    optics: Optics
     extinction: np.ndarray
     scattering: np.ndarray
     ground_radius: float
@@ -211,7 +211,7 @@ class Tables:
         R, top, H = self.ground_radius, self.top_altitude, self.horizon_length
         h = np.clip(h, 0.0, top)
         rho = np.sqrt(h * (2 * R + h))
-        d = _line_crossings(h, np.clip(mu, -1.0, 1.0), top, R)[1]
+        d = line_crossings(h, np.clip(mu, -1.0, 1.0), top, R)[1]
         d_min, d_max = top - h, rho + H
         x_mu, x_r = (d - d_min) / (d_max - d_min), rho / H
         rows, columns = self.transmittance.shape[:2]
@@ -224,7 +224,7 @@ class Tables:
 
     def sun_visibility(self, h: np.ndarray, mu_sun: np.ndarray) -> np.ndarray:
         """1 where the sun at cos zenith μ_sun is above the planet seen from altitude h (m), else 0."""
-        shadow = np.isfinite(_ground_distance(np.maximum(h, 0.0), np.clip(mu_sun, -1.0, 1.0), self.ground_radius))
+        shadow = np.isfinite(ground_hit(np.maximum(h, 0.0), np.clip(mu_sun, -1.0, 1.0), self.ground_radius))
         return np.where(shadow, 0.0, 1.0)
 
     def sun_transmittance(self, h: np.ndarray, mu_sun: np.ndarray) -> np.ndarray:
@@ -239,13 +239,13 @@ class Tables:
         return h / self.top_altitude * (rows - 1), (0.5 * mu_sun + 0.5) * (columns - 1)
 
 
-def _profile_densities(optics: _Optics, h: np.ndarray) -> np.ndarray:
+def _profile_densities(optics: Optics, h: np.ndarray) -> np.ndarray:
     """ρ_p(h) (..., P) of the optics' density profiles."""
     densities = [profile(h) for profile in optics.profiles]
     return np.stack(densities, axis=-1) if densities else np.zeros(np.shape(h) + (0,))
 
 
-def _profile_scattering(optics: _Optics) -> np.ndarray:
+def _profile_scattering(optics: Optics) -> np.ndarray:
     """Σ βsc (P, nλ), m⁻¹ at unit density, of the scatterers on each profile."""
     total = np.zeros_like(optics.extinction)
     for p, beta, _ in optics.scatterers:
@@ -303,14 +303,14 @@ def _rays(tables: Tables, h0: Any, mu: np.ndarray, nu: np.ndarray, mu_sun: Any,
     R, top = tables.ground_radius, tables.top_altitude
     mu = np.clip(mu, -1.0, 1.0)
     h0 = np.broadcast_to(np.asarray(h0, dtype=float), mu.shape)
-    enter, leave = _segment(h0, mu, R, top)
+    enter, leave = air_segment(h0, mu, R, top)
     reaches = np.isfinite(enter) & (limit > enter)
     start = np.where(reaches, enter, 0.0)
     end = np.where(reaches, np.minimum(leave, limit), 0.0)
     r0 = R + h0
-    h_start = h0 + _rise(r0, mu, start)
+    h_start = h0 + rise_after(r0, mu, start)
     r_start = R + h_start
-    ground = reaches & np.isfinite(_ground_distance(h0, mu, R)) & (leave <= limit)
+    ground = reaches & np.isfinite(ground_hit(h0, mu, R)) & (leave <= limit)
     rays = _Rays(h_start, np.clip((r0 * mu + start) / r_start, -1.0, 1.0), nu,
                  np.clip((r0 * mu_sun + start * nu) / r_start, -1.0, 1.0), end - start, ground)
     return rays, reaches
@@ -329,7 +329,7 @@ def _march_block(tables: Tables, rays: _Rays, t: np.ndarray, dt: np.ndarray, pha
     float32, in ``hillaire_march.scattered_luminance`` (numba) but for e^{−σ_t dt} − 1 (numpy's expm1)."""
     R = tables.ground_radius
     r0 = (R + rays.h0)[:, None]
-    h = np.maximum(rays.h0[:, None] + _rise(r0, rays.mu[:, None], t), 0.0)
+    h = np.maximum(rays.h0[:, None] + rise_after(r0, rays.mu[:, None], t), 0.0)
     mu_sun = np.clip((r0 * rays.mu_sun[:, None] + t * rays.nu[:, None]) / (R + h), -1.0, 1.0)
     density = _profile_densities(tables.optics, h).astype(np.float32)          # (k, n, P)
     dt = dt.astype(np.float32)
@@ -375,7 +375,7 @@ def _march(tables: Tables, rays: _Rays, steps: Any, phase: bool = True,
 
 # --- LUT builds ----------------------------------------------------------------------------------
 
-def _transmittance_lut(optics: _Optics, ground_radius: float, top_altitude: float,
+def _transmittance_lut(optics: Optics, ground_radius: float, top_altitude: float,
                        samples: int = TRANSMITTANCE_SAMPLES) -> np.ndarray:
     """The transmittance LUT (64, 256, nλ): texel (j, i) at x_r = (j + ½)/64, x_μ = (i + ½)/256 holds
     T to the top from r = √(ρ² + R_g²), ρ = H x_r, along the μ whose distance to the top is
@@ -392,7 +392,8 @@ def _transmittance_lut(optics: _Optics, ground_radius: float, top_altitude: floa
     mu = np.clip(((top - h) * (R + top + r) - d * d) / (2 * r * d), -1.0, 1.0)   # (R_t² − r² − d²)/(2rd)
     h, r, mu, d = (np.broadcast_to(x, d.shape).ravel() for x in (h, r, mu, d))
     t, dt = _uniform_steps(d, samples)
-    columns_m = np.einsum("kn,knp->kp", dt, _profile_densities(optics, h[:, None] + _rise(r[:, None], mu[:, None], t)))
+    columns_m = np.einsum("kn,knp->kp", dt,
+                          _profile_densities(optics, h[:, None] + rise_after(r[:, None], mu[:, None], t)))
     return np.exp(-columns_m @ optics.extinction).reshape(rows, columns, -1).astype(np.float32)
 
 
@@ -443,7 +444,7 @@ def model_tables(atmosphere: Any, wavelengths: tuple[float, ...], multiple_scatt
                  original_ms_sampling: bool = False) -> Tables:
     """The ``Tables`` of ``atmosphere`` at ``wavelengths`` (nm), from the disk cache (``tables.cached_tables``)
     when present: the transmittance LUT and, with ``multiple_scattering``, the Ψ_ms LUT."""
-    optics = _optics(atmosphere, np.array(wavelengths, dtype=float))
+    optics = profile_optics(atmosphere, np.array(wavelengths, dtype=float))
     R, top = float(atmosphere.ground_radius), float(atmosphere.thickness)
     settings = {"wavelengths": list(wavelengths), "transmittance": [*TRANSMITTANCE_SIZE, TRANSMITTANCE_SAMPLES]}
     transmittance = cached_tables(f"{NAME}-transmittance", atmosphere, settings, lambda: {
@@ -531,8 +532,8 @@ def _froxel_targets(tables: Tables, h0: float, mu: np.ndarray, depth: float) -> 
     10.001 m and the ray aimed at it, as the repository does."""
     R = tables.ground_radius
     r0 = R + h0
-    low = h0 + _rise(r0, mu, depth) <= PLANET_OFFSET
-    scale = (R + PLANET_OFFSET + 1e-3) / _radius(r0, mu, depth)
+    low = h0 + rise_after(r0, mu, depth) <= PLANET_OFFSET
+    scale = (R + PLANET_OFFSET + 1e-3) / radius_after(r0, mu, depth)
     across, up = depth * np.sqrt((1 - mu) * (1 + mu)) * scale, (r0 + depth * mu) * scale - r0
     distance = np.hypot(across, up)
     return np.where(low, up / distance, mu), np.where(low, distance, depth)

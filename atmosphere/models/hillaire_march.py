@@ -82,7 +82,9 @@ def scattered_luminance(lost: np.ndarray, dt: np.ndarray, density: np.ndarray, e
                         multiple: tuple | None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(L, T, L_f), each (k, nλ) float32: the radiance (sr⁻¹ per unit solar irradiance), the
     transmittance and the paper's L_f (Eq. 8, the march of σ_s with a unit source) of k rays (module
-    docstring). Arguments, all float32 but the texel indices (intp):
+    docstring).
+
+    Arguments, all float32 but the texel indices (intp):
 
     - ``lost`` (k, n, nλ): e^{−σ_t dt} − 1 per step; ``dt`` (k, n) m;
     - ``density`` (k, n, P) ρ_p per step; ``extinction``, ``scattering`` (P, nλ) βex and βsc per profile

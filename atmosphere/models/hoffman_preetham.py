@@ -60,29 +60,16 @@ import numpy as np
 
 from skyref.atmosphere.models.base import (AERIAL, SKY, aerial_in_mode, mode_radiance, require, unit_directions,
                                           valid_directions)
+from skyref.atmosphere.models.common import checked_distances
 from skyref.atmosphere.optical_depth import sun_transmittance as _real_sun_transmittance
 from skyref.atmosphere.optical_depth import view_distance
 from skyref.atmosphere.phase import RayleighPhase
-from skyref.errors import InputError, positive
+from skyref.errors import positive
 
 NAME = "hoffman-preetham-2002"
 
 
-# --- shared helpers (also used by fog.py) -------------------------------------------------------
-
-def checked_distances(distance: Any, shape: tuple[int, ...]) -> np.ndarray:
-    """Distances (m) broadcast to ``shape``: ≥ 0 or +inf; NaN allowed (a pixel with no value)."""
-    try:
-        d = np.asarray(distance, dtype=np.float64)
-    except (TypeError, ValueError):
-        raise InputError("distance", distance, "must be an array of numbers (m)") from None
-    if np.any(d < 0):
-        raise InputError("distance", float(d[d < 0].flat[0]), "must be >= 0 m")
-    try:
-        return np.broadcast_to(d, shape)
-    except ValueError:
-        raise InputError("distance", d.shape, f"does not broadcast to the directions' shape {shape}") from None
-
+# --- helpers (also used by fog.py) -------------------------------------------------------------
 
 def sky_distance(case: Any, directions: np.ndarray, cap: float | None = None) -> np.ndarray:
     """Distance (m) along unit ``directions`` (..., 3) from the observer to the top of the

@@ -84,10 +84,11 @@ from scipy.interpolate import CubicSpline
 
 from skyref.atmosphere.density import DensityProfile
 from skyref.atmosphere.models.base import AERIAL, SKY, SUN, SpectralModel
+from skyref.atmosphere.models.common import Optics, profile_optics
 from skyref.atmosphere.optical_depth import column
 from skyref.atmosphere.quadrature import cumulative_matrix
 from skyref.atmosphere.optical_depth import sun_transmittance as _exact_sun_transmittance
-from skyref.atmosphere.planet import _radius, _rise, _segment
+from skyref.atmosphere.planet import radius_after, rise_after, air_segment
 from skyref.errors import InputError
 
 NAME = "nishita-1993"
@@ -250,42 +251,6 @@ def sun_column_table(profiles: tuple[DensityProfile, ...], ground_radius: float,
     return SunColumnTable.build(profiles, ground_radius, top_altitude)
 
 
-# --- the atmosphere's coefficients, per profile -------------------------------------------------
-
-@dataclass(frozen=True, eq=False)
-class _Optics:
-    """The atmosphere reduced to its distinct density profiles p: extinction βex[p, λ] (m⁻¹ at unit
-    density, summed over the constituents sharing p) and the scatterers (p, βsc (nλ,), phase)."""
-
-    profiles: tuple[DensityProfile, ...]
-    extinction: np.ndarray
-    scatterers: tuple[tuple[int, np.ndarray, Any], ...]
-    breakpoints: np.ndarray
-
-    def angular_scattering(self, mu_scatter: np.ndarray) -> np.ndarray:
-        """B[n, p, λ] = Σ_{c on p} βsc,c(λ) Φ_c(μ_s[n]) (m⁻¹ sr⁻¹ at unit density)."""
-        total = np.zeros(mu_scatter.shape + self.extinction.shape)
-        for p, beta, phase in self.scatterers:
-            total[:, p, :] += np.asarray(phase(mu_scatter))[:, None] * beta
-        return total
-
-
-def _optics(atmosphere: Any, wavelengths: np.ndarray) -> _Optics:
-    profiles: list[DensityProfile] = []
-    for constituent in atmosphere.constituents:
-        if constituent.density not in profiles:
-            profiles.append(constituent.density)
-    extinction = np.zeros((len(profiles), len(wavelengths)))
-    scatterers = []
-    for constituent in atmosphere.constituents:
-        p = profiles.index(constituent.density)
-        extinction[p] += constituent.extinction(wavelengths)
-        if constituent.phase is not None:
-            scatterers.append((p, np.asarray(constituent.scattering(wavelengths), dtype=float), constituent.phase))
-    breakpoints = sorted({float(b) for p in profiles for b in p.breakpoints if 0 < b < atmosphere.thickness})
-    return _Optics(tuple(profiles), extinction, tuple(scatterers), np.array(breakpoints))
-
-
 # --- view-ray geometry --------------------------------------------------------------------------
 
 def _cylinder_interval(r0: float, mu: np.ndarray, b: np.ndarray, sun: np.ndarray, ground_radius: float,
@@ -375,11 +340,11 @@ def _described(h0: float, r0: float, ray: np.ndarray, mu: np.ndarray, a: np.ndar
                lit: np.ndarray, ground_radius: float) -> _Pieces:
     rising = r0 * mu + 0.5 * (a + e) >= 0
     t_low = np.where(rising, a, e)
-    h_low = h0 + _rise(r0, mu, t_low)
+    h_low = h0 + rise_after(r0, mu, t_low)
     r_low = ground_radius + h_low
-    mu_low = np.abs(r0 * mu + t_low) / _radius(r0, mu, t_low)
+    mu_low = np.abs(r0 * mu + t_low) / radius_after(r0, mu, t_low)
     length = e - a
-    return _Pieces(ray, mu, a, e, rising, h_low, r_low, mu_low, length, _rise(r_low, mu_low, length), lit)
+    return _Pieces(ray, mu, a, e, rising, h_low, r_low, mu_low, length, rise_after(r_low, mu_low, length), lit)
 
 
 def _sub_interval_counts(pieces: _Pieces, n_sub: int, top: float, breakpoints: np.ndarray):
@@ -413,14 +378,14 @@ def _nodes(pieces: _Pieces, n_graded: int, crossings: np.ndarray, gauss_nodes: n
 
 # --- the integral -------------------------------------------------------------------------------
 
-def _ray_block(optics: _Optics, table: SunColumnTable, h0: float, sun: np.ndarray, d: np.ndarray,
+def _ray_block(optics: Optics, table: SunColumnTable, h0: float, sun: np.ndarray, d: np.ndarray,
                limit: np.ndarray, n_sub: int, order: int) -> tuple[np.ndarray, np.ndarray]:
     """(column ∫ρ_p dt over the whole ray (n, P) m, radiance (n, nλ) sr⁻¹) for unit directions d (n, 3)."""
     R, top = table.ground_radius, table.top_altitude
     r0 = R + h0
     mu = np.clip(d[:, 2], -1.0, 1.0)
     b = np.clip(d @ sun, -1.0, 1.0)
-    enter, leave = _segment(np.full(mu.shape, h0), mu, R, top)
+    enter, leave = air_segment(np.full(mu.shape, h0), mu, R, top)
     reaches = np.isfinite(enter)
     start = np.where(reaches, enter, 0.0)
     end = np.where(reaches, np.maximum(np.minimum(leave, limit), start), 0.0)
@@ -440,7 +405,7 @@ def _ray_block(optics: _Optics, table: SunColumnTable, h0: float, sun: np.ndarra
         group = pieces.take(index)
         c = int(n_crossed[index[0]])
         t, half = _nodes(group, int(n_graded[index[0]]), crossings[index, :c], gauss_nodes)
-        h = h0 + _rise(r0, group.mu[:, None, None], t)
+        h = h0 + rise_after(r0, group.mu[:, None, None], t)
         density = np.stack([p(h) for p in optics.profiles], axis=-1)         # (k, n, g, P)
         sub_totals = half[..., None] * np.einsum("j,knjp->knp", gauss_weights, density)
         from_low = (np.cumsum(sub_totals, axis=1) - sub_totals)[:, :, None, :] + half[..., None, None] * (
@@ -462,7 +427,7 @@ def _ray_block(optics: _Optics, table: SunColumnTable, h0: float, sun: np.ndarra
         total = piece_total[index][:, None, None, :]
         view = before[index][:, None, None, :] + np.where(group.rising[:, None, None, None], from_low,
                                                           total - from_low)
-        mu_sun = (r0 * sun[2] + t * b[group.ray][:, None, None]) / _radius(r0, group.mu[:, None, None], t)
+        mu_sun = (r0 * sun[2] + t * b[group.ray][:, None, None]) / radius_after(r0, group.mu[:, None, None], t)
         sun_columns, shadow = table.columns(h, mu_sun)
         attenuation = np.exp(-(view + sun_columns) @ optics.extinction)       # (k, n, g, nλ)
         attenuation[shadow] = 0.0
@@ -501,7 +466,7 @@ def single_scattering(atmosphere: Any, observer_altitude: float, sun: Any, direc
     if not (np.isfinite(h0) and h0 >= 0):
         raise InputError("observer_altitude", observer_altitude, "must be finite and >= 0 m")
     ok = np.all(np.isfinite(v), axis=-1) & ~np.isnan(limit)
-    optics = _optics(atmosphere, wavelengths)
+    optics = profile_optics(atmosphere, wavelengths)
     transmittance = np.full(shape + wavelengths.shape, np.nan)
     radiance = np.full(shape + wavelengths.shape, np.nan)
     if not optics.profiles:
@@ -525,7 +490,7 @@ def sun_transmittance_at(atmosphere: Any, altitude: Any, mu_sun: Any, wavelength
     """T_sun (..., nλ) from the cached table at altitude (m, inside the atmosphere) and cos sun zenith μ_sun:
     what the sky integral uses at each sample point (0 in the planet's shadow)."""
     wavelengths = np.atleast_1d(np.asarray(wavelengths, dtype=float))
-    optics = _optics(atmosphere, wavelengths)
+    optics = profile_optics(atmosphere, wavelengths)
     h, mu = np.broadcast_arrays(np.asarray(altitude, dtype=float), np.asarray(mu_sun, dtype=float))
     if not optics.profiles:
         return np.ones(h.shape + wavelengths.shape)

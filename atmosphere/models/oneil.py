@@ -115,9 +115,10 @@ from skyref.atmosphere.coefficients import ConstantCoefficient, PowerLawCoeffici
 from skyref.atmosphere.density import ExponentialDensity
 from skyref.atmosphere.models.base import (AERIAL, SKY, SUN, SpectralModel, require, unit_directions,
                                            valid_directions)
-from skyref.atmosphere.models.hoffman_preetham import checked_distances, observer_coefficients
+from skyref.atmosphere.models.common import checked_distances
+from skyref.atmosphere.models.hoffman_preetham import observer_coefficients
 from skyref.atmosphere.phase import CornetteShanks, RayleighPhase
-from skyref.atmosphere.planet import _cosine, _radius, _rise, _segment
+from skyref.atmosphere.planet import cosine_after, radius_after, rise_after, air_segment
 from skyref.errors import InputError, positive
 
 NAME = "oneil-2005"
@@ -217,7 +218,7 @@ def demo_pixel(radiance: Any, exposure: float = DEMO_EXPOSURE, e_sun: float = DE
 def _sun_cosine(r0: float, mu: np.ndarray, b: np.ndarray, sun_z: float, t: np.ndarray) -> np.ndarray:
     """cos of the sun's zenith angle at t (m) along a ray (radius r0 m, cos zenith μ, b = d·sun):
     (r0·sun_z + t b)/r(t)."""
-    return (r0 * sun_z + t * b) / _radius(r0, mu, t)
+    return (r0 * sun_z + t * b) / radius_after(r0, mu, t)
 
 
 def _march(p: ShaderParameters, wavelengths: np.ndarray, h0: float, sun: np.ndarray, d: np.ndarray,
@@ -226,20 +227,20 @@ def _march(p: ShaderParameters, wavelengths: np.ndarray, h0: float, sun: np.ndar
     up to ``limit`` (n,) m (module docstring: sky form or ground form per ray)."""
     R, L = p.ground_radius, p.thickness
     r0, mu0, b = R + h0, d[:, 2], d @ sun
-    enter, leave = _segment(np.full(mu0.shape, h0), mu0, R, L)
+    enter, leave = air_segment(np.full(mu0.shape, h0), mu0, R, L)
     reaches = np.isfinite(enter)
     start = np.where(reaches, enter, 0.0)
     end = np.where(reaches, np.maximum(np.minimum(leave, limit), start), 0.0)
-    h_start, h_end = h0 + _rise(r0, mu0, start), h0 + _rise(r0, mu0, end)
-    mu_end = _cosine(r0, mu0, end)
+    h_start, h_end = h0 + rise_after(r0, mu0, start), h0 + rise_after(r0, mu0, end)
+    mu_end = cosine_after(r0, mu0, end)
     ground = mu_end < 0
     # Sky form: angles along the ray; ground form: frozen at the end, the view looking back (−d).
-    a_start = np.where(ground, -mu_end, _cosine(r0, mu0, start))
+    a_start = np.where(ground, -mu_end, cosine_after(r0, mu0, start))
     sign = np.where(ground, -1.0, 1.0)
     step = (end - start) / samples
     t = start[:, None] + step[:, None] * (np.arange(samples) + 0.5)                 # (n, k) midpoints
-    h = h0 + _rise(r0, mu0[:, None], t)
-    a = np.where(ground[:, None], -mu_end[:, None], _cosine(r0, mu0[:, None], t))
+    h = h0 + rise_after(r0, mu0[:, None], t)
+    a = np.where(ground[:, None], -mu_end[:, None], cosine_after(r0, mu0[:, None], t))
     mu_sun_end = _sun_cosine(r0, mu0, b, sun[2], end)
     mu_sun = np.where(ground[:, None], mu_sun_end[:, None], _sun_cosine(r0, mu0[:, None], b[:, None], sun[2], t))
     start_column = p.column(h_start, a_start)
@@ -314,12 +315,12 @@ class Oneil2005(SpectralModel):
         (from space: from where the sun ray enters the atmosphere; 1 where it misses it)."""
         p = self.parameters(case)
         h0, mu = float(case.observer_altitude), float(np.clip(np.sin(case.sun_elevation), -1.0, 1.0))
-        enter, _ = _segment(np.array(h0), np.array(mu), p.ground_radius, p.thickness)
+        enter, _ = air_segment(np.array(h0), np.array(mu), p.ground_radius, p.thickness)
         rayleigh, mie = p.scattering(case.wavelengths)
         if not np.isfinite(enter):
             return np.ones_like(rayleigh)
-        h = h0 + _rise(p.ground_radius + h0, mu, enter)
-        column = p.column(h, _cosine(p.ground_radius + h0, mu, enter))
+        h = h0 + rise_after(p.ground_radius + h0, mu, enter)
+        column = p.column(h, cosine_after(p.ground_radius + h0, mu, enter))
         return np.exp(-column * (rayleigh + mie))
 
 

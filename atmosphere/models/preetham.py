@@ -272,7 +272,9 @@ def _absorption(name: str, wavelength_nm: np.ndarray) -> np.ndarray:
 def sun_spectral_transmittance(wavelength_nm, turbidity: float, sun_zenith: float,
                                ozone_cm: float = OZONE_CM, water_cm: float = WATER_VAPOUR_CM) -> np.ndarray:
     """τ(λ) = τ_R τ_a τ_o τ_g τ_wa of the direct sun at the ground (Preetham et al. 1999, sunlight
-    appendix, after Iqbal 1983), at the wavelengths ``wavelength_nm`` (λ in µm below):
+    appendix, after Iqbal 1983), at the wavelengths ``wavelength_nm``.
+
+    With λ in µm:
 
     τ_R  = exp(−0.008735 λ^−4.08 m)                      Rayleigh
     τ_a  = exp(−β λ^−α m), α = 1.3, β from T               aerosol (Ångström)

@@ -70,7 +70,7 @@ def vertical_depths(atmosphere: Any, wavelengths: np.ndarray, h0: float) -> np.n
     h0 (m) to the top, βex,c(λ)·∫_{h0}^{top} ρ_c dh (exact quadrature, ``optical_depth.column``)."""
     height = atmosphere.thickness - h0
     return np.array([column(c.density, h0, 1.0, height, atmosphere.ground_radius)[0] * c.extinction(wavelengths)
-                     for c in atmosphere.constituents])
+                     for c in atmosphere.constituents]).reshape(len(atmosphere.constituents), len(wavelengths))
 
 
 def flat_air_mass(cos_z: float) -> float:
@@ -129,11 +129,12 @@ def _chapman_air_mass(atmosphere: Any, constituent: Any, h0: float, cos_z: float
 
 @dataclass(frozen=True)
 class AirMassModel:
-    """A SUN-only model T = exp(−Σ_c m_c τ_v,c) with ``air_masses(case)`` → m_c per constituent."""
+    """A SUN-only model T = exp(−Σ_c m_c τ_v,c) with ``air_masses(case)`` → m_c per constituent, or
+    None where no direct sunlight arrives (T = 0: the ground hides the sun, a flat earth's horizon)."""
 
     name: str
     description: str
-    air_masses: Callable[[Any], np.ndarray]
+    air_masses: Callable[[Any], np.ndarray | None]
     capabilities: frozenset[str] = frozenset({SUN})
 
     def sun_transmittance(self, case: Any) -> np.ndarray:
@@ -141,10 +142,10 @@ class AirMassModel:
         require(self.name, case.observer_altitude < case.atmosphere.thickness,
                 f"observer at {case.observer_altitude:g} m is above the top of the atmosphere")
         depths = vertical_depths(case.atmosphere, case.wavelengths, case.observer_altitude)
-        air_masses = np.asarray(self.air_masses(case), dtype=float)
-        if np.all(np.isinf(air_masses)):
+        air_masses = self.air_masses(case)
+        if air_masses is None:
             return np.zeros(len(case.wavelengths))
-        return np.exp(-np.einsum("c,cl->l", air_masses, depths))
+        return np.exp(-np.einsum("c,cl->l", np.asarray(air_masses, dtype=float), depths))
 
 
 def _cos_zenith(case: Any) -> float:
@@ -158,8 +159,9 @@ def _above_horizon(name: str, case: Any) -> float:
     return _cos_zenith(case)
 
 
-def _flat_air_masses(case: Any) -> np.ndarray:
-    return np.full(len(case.atmosphere.constituents), flat_air_mass(_above_horizon(BEER_LAMBERT_FLAT, case)))
+def _flat_air_masses(case: Any) -> np.ndarray | None:
+    m = flat_air_mass(_above_horizon(BEER_LAMBERT_FLAT, case))
+    return None if np.isinf(m) else np.full(len(case.atmosphere.constituents), m)
 
 
 def _kasten_young_air_masses(case: Any) -> np.ndarray:
@@ -167,10 +169,10 @@ def _kasten_young_air_masses(case: Any) -> np.ndarray:
     return np.full(len(case.atmosphere.constituents), kasten_young_air_mass(0.5 * np.pi - case.sun_elevation))
 
 
-def _chapman_air_masses(case: Any) -> np.ndarray:
+def _chapman_air_masses(case: Any) -> np.ndarray | None:
     atmosphere, h0, cos_z = case.atmosphere, case.observer_altitude, _cos_zenith(case)
     if np.isfinite(ground_distance(h0, cos_z, atmosphere.ground_radius)):  # the ground hides the sun
-        return np.full(len(atmosphere.constituents), np.inf)
+        return None
     return np.array([_chapman_air_mass(atmosphere, c, h0, cos_z) for c in atmosphere.constituents])
 
 

@@ -5,7 +5,8 @@ import pytest
 
 from skyref.atmosphere.aerosol import (JUNGE_EXPONENT, TurbidityAerosol, angstrom_coefficient,
                                        concentration_factor, mie_k_factor)
-from skyref.atmosphere.coefficients import PowerLawCoefficient, coefficient_from_dict
+from skyref.atmosphere.atmosphere import coefficient_from_dict
+from skyref.atmosphere.coefficients import PowerLawCoefficient
 from skyref.errors import InputError
 
 VISIBLE = np.linspace(360.0, 830.0, 48)
@@ -17,7 +18,8 @@ def test_coefficient_at_550_nm_by_hand():
     # T = 2: c = (0.6544·2 − 0.6510)e-16 = 0.6578e-16 cm = 0.6578e-18 m;
     #        (2π/550e-9 m)² = (1.142397e7)² = 1.305071e14 m⁻²;
     #        β = 0.434·π·0.6578e-18·1.305071e14·0.678 = 1.363451·8.584757e-5·0.678 = 7.93592e-5 m⁻¹.
-    # T = 5: c = (3.2720 − 0.6510)e-16 = 2.6210e-16 cm, so β = 7.93592e-5·2.6210/0.6578 = 7.93592e-5·3.984494 = 3.16206e-4 m⁻¹.
+    # T = 5: c = (3.2720 − 0.6510)e-16 = 2.6210e-16 cm,
+    #        so β = 7.93592e-5·2.6210/0.6578 = 7.93592e-5·3.984494 = 3.16206e-4 m⁻¹.
     assert float(TurbidityAerosol(2.0)(550.0)) == pytest.approx(7.93592e-5, rel=1e-5)
     assert float(TurbidityAerosol(5.0)(550.0)) == pytest.approx(3.16206e-4, rel=1e-5)
     assert concentration_factor(2.0) == pytest.approx(0.6578e-16, rel=1e-12)

@@ -24,7 +24,8 @@ def test_coefficients_add_over_constituents_with_their_profiles():
     assert sc.shape == ab.shape == (2, 2, 3)
     expected_sc = (np.exp(-h / 8000.0)[..., None] * 13.558e-6 * (wavelengths / 550.0) ** -4
                    + np.exp(-h / 1200.0)[..., None] * 4e-6)
-    expected_ab = np.exp(-h / 1200.0)[..., None] * 1e-6 + np.interp(h, [10e3, 25e3, 40e3], [0, 1, 0])[..., None] * 2e-6 + 0 * wavelengths
+    expected_ab = (np.exp(-h / 1200.0)[..., None] * 1e-6 + np.interp(h, [10e3, 25e3, 40e3], [0, 1, 0])[..., None] * 2e-6
+                   + 0 * wavelengths)
     np.testing.assert_allclose(sc, expected_sc, rtol=1e-14)
     np.testing.assert_allclose(ab, expected_ab, rtol=1e-14)
     np.testing.assert_allclose(SKY.extinction_coefficient(h, wavelengths), sc + ab, rtol=1e-15)

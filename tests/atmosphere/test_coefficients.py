@@ -1,8 +1,8 @@
 import numpy as np
 import pytest
 
-from skyref.atmosphere.coefficients import (ConstantCoefficient, PowerLawCoefficient, TabulatedCoefficient,
-                                            coefficient_from_dict)
+from skyref.atmosphere.atmosphere import coefficient_from_dict
+from skyref.atmosphere.coefficients import ConstantCoefficient, PowerLawCoefficient, TabulatedCoefficient
 from skyref.errors import InputError
 
 

@@ -2,7 +2,8 @@ import numpy as np
 import pytest
 from scipy.integrate import quad
 
-from skyref.atmosphere.density import ConstantDensity, ExponentialDensity, LayeredDensity, density_from_dict
+from skyref.atmosphere.density import (PROFILES, ConstantDensity, DensityProfile, ExponentialDensity, LayeredDensity,
+                                       density_from_dict)
 from skyref.errors import InputError
 
 
@@ -22,6 +23,25 @@ def test_ozone_tent_integrates_to_15_km():
 
 def test_constant_density():
     assert np.all(ConstantDensity()(np.array([0.0, 1e5])) == 1.0)
+
+
+def test_peaks_are_the_maxima_above_the_ground():
+    assert ExponentialDensity(8000.0).peak == ConstantDensity().peak == 1.0
+    assert LayeredDensity((0.0, 1e3, 2e3), (0.5, 2.0, 0.0)).peak == 2.0
+
+
+def test_quadrature_levels():
+    """An exponential profile: every 6 scale heights below 14 (or the top); a layered one: its corners inside."""
+    assert ExponentialDensity(8000.0).levels(60e3) == (48e3,)
+    assert ExponentialDensity(1000.0).levels(60e3) == (6e3, 12e3)
+    assert ConstantDensity().levels(60e3) == ()
+    assert LayeredDensity((0.0, 10e3, 25e3, 70e3), (0.0, 1.0, 0.0, 0.0)).levels(60e3) == (10e3, 25e3)
+
+
+def test_the_toml_types_are_the_classes():
+    assert PROFILES == {"exponential": ExponentialDensity, "constant": ConstantDensity, "layers": LayeredDensity}
+    with pytest.raises(TypeError, match="already"):
+        type("Again", (DensityProfile,), {}, kind="layers")
 
 
 @pytest.mark.parametrize("profile", [ExponentialDensity(1200.0), ConstantDensity(),

@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
 
-from skyref.atmosphere.coefficients import coefficient_from_dict
+from skyref.atmosphere.atmosphere import coefficient_from_dict
 from skyref.atmosphere.density import LayeredDensity
 from skyref.atmosphere.ozone import (CROSS_SECTION_FILE, DOBSON_UNIT, OzoneAbsorption, ozone_cross_section,
                                      peak_number_density)

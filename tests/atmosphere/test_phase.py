@@ -1,10 +1,13 @@
 """Phase functions: normalisation, sampling against the pdf, convention, tables, bad input."""
 
+from fractions import Fraction
+
 import numpy as np
 import pytest
 from scipy import integrate, stats
 
-from skyref.atmosphere.phase import (CornetteShanks, HenyeyGreenstein, IsotropicPhase, RayleighPhase,
+from skyref.atmosphere import phase as phase_module
+from skyref.atmosphere.phase import (CornetteShanks, HenyeyGreenstein, IsotropicPhase, PhaseFunction, RayleighPhase,
                                      TabulatedPhase, phase_from_dict)
 from skyref.errors import InputError
 
@@ -131,6 +134,25 @@ def test_rayleigh_formulas():
     gamma = 0.1 / 1.9
     expected = 3 / (16 * np.pi) * (1 + 3 * gamma + (1 - gamma) * mu ** 2) / (1 + 2 * gamma)
     np.testing.assert_allclose(RayleighPhase(0.1)(mu), expected, rtol=1e-15)
+
+
+def test_henyey_greenstein_keeps_its_digits_at_a_sharp_forward_peak():
+    """t = 1+g²−2gμ written (1−g)² + 2g(1−μ): near μ = 1 at g = 0.99 the direct sum loses
+    four digits (1.8e-12 relative); against t in exact rational arithmetic the value holds 1e-14."""
+    g, mu = 0.99, 1 - np.logspace(-12, -1, 50)
+    t = np.array([float(1 + Fraction(g) ** 2 - 2 * Fraction(g) * Fraction(m)) for m in mu])
+    exact = (1 - g * g) / (4 * np.pi * t * np.sqrt(t))
+    np.testing.assert_allclose(HenyeyGreenstein(g)(mu), exact, rtol=1e-14)
+
+
+def test_the_toml_types_are_the_classes():
+    assert phase_module.PHASES == {"rayleigh": RayleighPhase, "henyey_greenstein": HenyeyGreenstein,
+                                   "cornette_shanks": CornetteShanks, "isotropic": IsotropicPhase,
+                                   "tabulated": TabulatedPhase}
+    with pytest.raises(TypeError, match="already"):
+        type("Again", (PhaseFunction,), {}, kind="isotropic")
+    assert [p.lobe_asymmetry for p in (HenyeyGreenstein(0.7), CornetteShanks(-0.2), RayleighPhase(), TABLE)] == [
+        0.7, -0.2, None, None]
 
 
 def test_table_of_henyey_greenstein_reproduces_it():

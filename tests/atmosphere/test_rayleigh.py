@@ -3,7 +3,7 @@ import math
 import numpy as np
 import pytest
 
-from skyref.atmosphere.coefficients import coefficient_from_dict
+from skyref.atmosphere.atmosphere import coefficient_from_dict
 from skyref.atmosphere.rayleigh import (STANDARD_NUMBER_DENSITY, RayleighAir, depolarisation_ratio,
                                         king_factor, number_density, rayleigh_cross_section,
                                         refractive_index_air)

@@ -123,7 +123,8 @@ def test_single_scattering_is_more_efficient_than_volpathmis():
     fast = render(case, fast_dict(case, 2), spp=1024, passes=16)
     stock = render(case, integrator_dict("volpathmis", 2), spp=8192, passes=16)
     ratio = (stock[1] ** 2 * stock[2]) / (fast[1] ** 2 * fast[2])
-    print(f"efficiency fast/volpathmis (single scattering): median {np.median(ratio):.0f}, min {ratio.min():.1f}", np.round(ratio, 1).tolist(), fast[2], stock[2])
+    print(f"efficiency fast/volpathmis (single scattering): median {np.median(ratio):.0f}, min {ratio.min():.1f}",
+          np.round(ratio, 1).tolist(), fast[2], stock[2])
     # Measured 1–300× per pixel and channel (least near the horizon, most at the zenith in red).
     assert np.exp(np.mean(np.log(ratio))) > 2
 
@@ -231,7 +232,8 @@ def test_aovs_decompose_the_radiance_and_give_the_view_transmittance():
 
     setup_mode("rgb")
     case = directions_case(AOV_VIEWS, 30.0, atmosphere=LIT)
-    images = render_passes(sky_scene(case, {**fast_dict(case, GROUND_DEPTH), "ground_albedo": 0.3, "aovs": True}), 64, 4)
+    images = render_passes(sky_scene(case, {**fast_dict(case, GROUND_DEPTH), "ground_albedo": 0.3, "aovs": True}),
+                           64, 4)
     radiance = images[..., :3]
     orders = aov(images, "order1") + aov(images, "order2") + aov(images, "order3")
     assert np.allclose(orders, radiance, rtol=1e-5, atol=1e-9)
@@ -347,7 +349,8 @@ def test_split_count_spends_a_clear_earth_sample_on_cheap_atmospheres():
     """1 on every Earth preset (its segments set the budget), 4 on Mars (8 pieces, 2 constituents)."""
     from skyref.plugins.fast import split_count
 
-    assert [split_count(load_atmosphere(p)) for p in ("earth-bruneton", "earth-preetham", "earth-physical")] == [1, 1, 1]
+    presets = ("earth-bruneton", "earth-preetham", "earth-physical")
+    assert [split_count(load_atmosphere(p)) for p in presets] == [1, 1, 1]
     assert split_count(MARS) == 4
     setup_mode("rgb")
     with pytest.raises(InputError, match="split"):

@@ -125,7 +125,8 @@ def evaluate(medium: mi.Medium, p32: np.ndarray, wavelengths: np.ndarray | None 
     sigma_s, sigma_n, sigma_t = medium.get_scattering_coefficients(mei, active)
     majorant = medium.get_majorant(mei)
     dr.eval(sigma_s, sigma_n, sigma_t, majorant)
-    sigma_s, sigma_n, sigma_t, majorant = (np.array(x, dtype=np.float64).T for x in (sigma_s, sigma_n, sigma_t, majorant))
+    sigma_s, sigma_n, sigma_t, majorant = (np.array(x, dtype=np.float64).T
+                                           for x in (sigma_s, sigma_n, sigma_t, majorant))
     return sigma_s, sigma_n, sigma_t, np.broadcast_to(majorant, sigma_t.shape)  # a constant majorant has width 1
 
 
@@ -146,7 +147,8 @@ def rgb_results():
     for seed, (name, h_obs) in enumerate(CASES):
         a = atmosphere(name)
         p32 = sample_points(a, h_obs, seed)
-        results[name, h_obs] = (p32, reference_altitude(a, h_obs, p32), evaluate(mi.load_dict(medium_dict(a, h_obs)), p32))
+        results[name, h_obs] = (p32, reference_altitude(a, h_obs, p32),
+                                evaluate(mi.load_dict(medium_dict(a, h_obs)), p32))
     return results
 
 
@@ -410,9 +412,11 @@ def test_top_exit_from_points_inside_the_atmosphere():
     h = np.exp(rng.uniform(0, np.log(50e3), n))
     o32 = points_at(a, h_obs, h, rng.uniform(0, 1e6, n), rng.uniform(0, 2 * np.pi, n)).astype(np.float32)
     d32 = unit_vectors(rng, n).astype(np.float32)
-    ray = mi.Ray3f(mi.Point3f(*(mi.Float(o32[:, k]) for k in range(3))), mi.Vector3f(*(mi.Float(d32[:, k]) for k in range(3))))
+    ray = mi.Ray3f(mi.Point3f(*(mi.Float(o32[:, k]) for k in range(3))),
+                   mi.Vector3f(*(mi.Float(d32[:, k]) for k in range(3))))
     hit, t_enter, t_exit = mi.load_dict(medium_dict(a, h_obs)).intersect_aabb(ray)
-    o, d = o32.astype(np.float64), d32.astype(np.float64) / np.linalg.norm(d32.astype(np.float64), axis=-1, keepdims=True)
+    o, d = (o32.astype(np.float64),
+            d32.astype(np.float64) / np.linalg.norm(d32.astype(np.float64), axis=-1, keepdims=True))
     q = o + [0.0, 0.0, a.ground_radius + h_obs]
     mu = np.clip(np.sum(q * d, axis=-1) / np.linalg.norm(q, axis=-1), -1, 1)
     expected = top_distance(reference_altitude(a, h_obs, o32), mu, a.ground_radius, medium_top(a))

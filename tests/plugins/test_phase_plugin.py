@@ -387,7 +387,8 @@ SPECTRAL_CHECK = textwrap.dedent("""
     wo = mi.Vector3f(mi.Float(np.sqrt(1 - mu * mu)), 0.0, mi.Float(-mu))
     value, pdf = phase.eval_pdf(ctx, interactions(mu.size), wo)
     u = np.random.default_rng(3).random((3, 4096))
-    wo_s, weight, pdf_s = phase.sample(ctx, interactions(4096), mi.Float(u[0]), mi.Point2f(mi.Float(u[1]), mi.Float(u[2])))
+    wo_s, weight, pdf_s = phase.sample(ctx, interactions(4096), mi.Float(u[0]),
+                                       mi.Point2f(mi.Float(u[1]), mi.Float(u[2])))
     value_s, pdf_e = phase.eval_pdf(ctx, interactions(4096), wo_s)
 
     def sample_func(s):

@@ -19,7 +19,8 @@ from skyref.plugins.fast import aov_names
 from skyref.plugins.sensors import sensor_properties
 from skyref.scenes import aerial
 from skyref.scenes.case import Case
-from skyref.scenes.projection import NUMPY, Perspective, drjit_namespace, pixel_directions, pixel_grid, projection
+from skyref.atmosphere.arrays import NUMPY, drjit_namespace
+from skyref.scenes.projection import Perspective, pixel_directions, pixel_grid, projection
 from skyref.scenes.sky import sky_scene
 
 EARTH = load_atmosphere("earth-bruneton")

@@ -142,8 +142,10 @@ def test_target_error_converges_and_refines(tmp_path):
     assert all((tmp_path / "job" / name).read_bytes() == data for name, data in first_passes.items())
     # Refining gives what a fresh render to the smaller target gives; asking for the coarse
     # target again gives the coarse result (the shortest prefix that meets it).
-    assert_same(fine, render_job(CASE, tmp_path / "fresh", seed=7, target_error=0.25, pass_spp=36, integrator="volpathmis"))
-    assert_same(coarse, render_job(CASE, tmp_path / "job", seed=7, target_error=0.5, pass_spp=36, integrator="volpathmis"))
+    assert_same(fine, render_job(CASE, tmp_path / "fresh", seed=7, target_error=0.25, pass_spp=36,
+                                 integrator="volpathmis"))
+    assert_same(coarse, render_job(CASE, tmp_path / "job", seed=7, target_error=0.5, pass_spp=36,
+                                   integrator="volpathmis"))
     # A fixed spp that is a multiple of pass_spp reuses the same passes.
     spp = 32 * len(fine.record["passes"])
     assert_same(fine, render_job(CASE, tmp_path / "job", seed=7, spp=spp, pass_spp=36, integrator="volpathmis"))

@@ -4,10 +4,10 @@ import drjit as dr
 import numpy as np
 import pytest
 
+from skyref.atmosphere.arrays import NUMPY, drjit_namespace
 from skyref.errors import InputError
-from skyref.scenes.projection import (NUMPY, Directions, Fisheye, LatLong, Perspective, drjit_namespace,
-                                      pixel_directions, pixel_grid, pixel_solid_angles, projection,
-                                      sky_scanner_directions)
+from skyref.scenes.projection import (Directions, Fisheye, LatLong, Perspective, pixel_directions, pixel_grid,
+                                      pixel_solid_angles, projection, sky_scanner_directions)
 
 RNG = np.random.default_rng(7)
 #: float32 precision of a unit vector or a film position after a few float32 operations

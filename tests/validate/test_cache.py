@@ -114,7 +114,8 @@ def test_the_key_is_the_content_without_the_sample_count():
     key = cache_key(case, "volpathmis", -1, 0)
     assert key == cache_key(tiny(), "volpathmis", -1, 0)
     assert key == cache_key(tiny(spp=1024), "volpathmis", -1, 0)  # spp is not in the key
-    assert len({key, cache_key(tiny(sun=20.5), "volpathmis", -1, 0), cache_key(tiny(altitude=10e3), "volpathmis", -1, 0),
+    assert len({key, cache_key(tiny(sun=20.5), "volpathmis", -1, 0),
+                cache_key(tiny(altitude=10e3), "volpathmis", -1, 0),
                 cache_key(tiny(width=32), "volpathmis", -1, 0), cache_key(tiny(mode="spectral"), "volpathmis", -1, 0),
                 cache_key(tiny(atmosphere="mars"), "volpathmis", -1, 0),
                 cache_key(tiny(atmosphere="earth-preetham", turbidity=5.0), "volpathmis", -1, 0),

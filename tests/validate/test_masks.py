@@ -58,7 +58,8 @@ def test_depth_masks_for_aerial_references():
     depth = np.array([[np.inf, 500.0, 999.0, 5000.0, 2e4, 300.0]])
     result = masks(d, SUN_ZENITH, np.ones((1, 6), bool), depth)
     assert list(result) == list(SKY_MASKS) + list(DEPTH_MASKS)
-    assert result["sky"][0].tolist() == [True, False, False, False, False, False]  # a surface above the horizon is no sky
+    # A surface above the horizon is no sky.
+    assert result["sky"][0].tolist() == [True, False, False, False, False, False]
     assert result["surfaces"][0].tolist() == [False, True, True, True, True, True]
     assert result["near"][0].tolist() == [False, True, True, False, False, True]
     assert result["mid"][0].tolist() == [False, False, False, True, False, False]

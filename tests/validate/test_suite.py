@@ -257,7 +257,8 @@ def test_skyref_suite_with_a_bad_engine_image_exits_2_with_one_line(bad_engine, 
     path = engine / f"{cases[0].case_id}.exr"
     if kind == "no-blue":
         OpenEXR.File({"compression": OpenEXR.ZIP_COMPRESSION, "type": OpenEXR.scanlineimage},
-                     {c: np.ascontiguousarray(good[..., i], dtype=np.float32) for i, c in enumerate("RG")}).write(str(path))
+                     {c: np.ascontiguousarray(good[..., i], dtype=np.float32)
+                      for i, c in enumerate("RG")}).write(str(path))
     elif kind == "not-exr":
         path.write_text("not an image")
     else:

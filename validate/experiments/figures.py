@@ -1,7 +1,7 @@
 """Figures shared by the experiments, each returned as PNG bytes (matplotlib Agg, no global state).
 
-``image_grid``: rows of images side by side, the row's label in its first title. A panel is either radiance (H, W, 3), tone-mapped
-(``scenes.preview.tone_mapped``) at its row's exposure — the ``auto_exposure`` of the row's first
+``image_grid``: rows of images side by side, the row's label in its first title. A panel is either radiance
+(H, W, 3), tone-mapped (``scenes.preview.tone_mapped``) at its row's exposure — the ``auto_exposure`` of the row's first
 radiance panel, so a row compares like with like — or a signed relative error (H, W), drawn on a
 diverging map clipped at ±``error_limit`` (red: brighter than the row's first image), grey
 where undefined.

@@ -80,7 +80,8 @@ def phase_variants() -> dict[str, PhaseFunction]:
     """name → phase function: ``mie``, ``henyey-greenstein`` and ``cornette-shanks`` with one ⟨μ⟩."""
     mie = mie_phase()
     g = mie.mean_cosine
-    return {"mie": mie, "henyey-greenstein": HenyeyGreenstein(g), "cornette-shanks": CornetteShanks(cornette_shanks_g(g))}
+    return {"mie": mie, "henyey-greenstein": HenyeyGreenstein(g),
+            "cornette-shanks": CornetteShanks(cornette_shanks_g(g))}
 
 
 def with_aerosol_phase(atmosphere: Atmosphere, name: str, phase: PhaseFunction) -> Atmosphere:
@@ -167,7 +168,8 @@ def run(cache: ReferenceCache, variant: str, progress: sky.Progress) -> Experime
         {"columns": ["phase", "sun [deg]", "rrmse vs Mie % (sky)", "rrmse vs Mie % (≤15° of sun)",
                      "Y vs Mie % (≤15°)", *[f"{m} rrmse %" for m in MODELS]],
          "rows": [[r["phase"], r["sun_elevation_deg"], 100 * r["against_mie"]["sky"]["rrmse"],
-                   100 * r["against_mie"]["circumsolar"]["rrmse"], 100 * r["against_mie"]["circumsolar"]["luminance_err"],
+                   100 * r["against_mie"]["circumsolar"]["rrmse"],
+                   100 * r["against_mie"]["circumsolar"]["luminance_err"],
                    *[100 * r["models"][m]["rrmse"] if "rrmse" in r["models"][m] else None for m in MODELS]]
                   for r in rows]},
         {"atmosphere": atmosphere_name(PRESET, TURBIDITY), "mie_aerosol": {
@@ -198,5 +200,6 @@ def findings(rows: list[dict]) -> list[str]:
     for model in MODELS:
         parts = [f"{r['phase']} {100 * r['models'][model]['rrmse']:.1f} %" for r in rows
                  if "rrmse" in r["models"][model] and r["sun_elevation_deg"] == rows[0]["sun_elevation_deg"]]
-        sentences.append(f"{model} rrmse at sun {rows[0]['sun_elevation_deg']:g}° by phase function: {', '.join(parts)}.")
+        sentences.append(f"{model} rrmse at sun {rows[0]['sun_elevation_deg']:g}° by phase function: "
+                         f"{', '.join(parts)}.")
     return sentences

@@ -49,7 +49,8 @@ def _experiment(result: dict[str, Any], img: ImageTag) -> str:
     for figure in result.get("figures") or []:
         caption = escape(str(figure.get("caption", "")))
         if figure.get("png"):
-            parts.append(img(figure["png"], str(figure.get("caption", name)), "plot") + f'<p class="small">{caption}</p>')
+            parts.append(img(figure["png"], str(figure.get("caption", name)), "plot")
+                         + f'<p class="small">{caption}</p>')
         else:
             parts.append(f'<p class="small">figure {escape(str(figure.get("file", "?")))} is missing: {caption}</p>')
     return "\n".join(parts)
@@ -61,7 +62,8 @@ def _table(table: dict[str, Any]) -> str:
         return ""
     head = "".join(f"<th>{escape(str(c))}</th>" for c in columns)
     body = "".join("<tr>" + "".join(f'<td class="num">{_cell(v)}</td>' for v in row) + "</tr>" for row in rows)
-    return f'<div class="scroll"><table class="board experiment"><thead><tr>{head}</tr></thead><tbody>{body}</tbody></table></div>'
+    return (f'<div class="scroll"><table class="board experiment"><thead><tr>{head}</tr></thead>'
+            f'<tbody>{body}</tbody></table></div>')
 
 
 def _cell(value: Any) -> str:

@@ -120,7 +120,8 @@ def compared_case(cache, atmosphere: Atmosphere, label: str, sun: float, width: 
     spectral = sky.reference(cache, spectral_case, spp, f"{label} sun {sun:+g} spectral", progress)
     image = rgb_as_rec709(rgb.radiance)
     metrics = comparison(image, rgb_as_rec709(rgb.stderr), spectral, spectral_case)
-    half, error = width // 4, plots.signed_relative_error(image, spectral.radiance, scored_pixels(spectral_case.camera)[1])
+    half, error = width // 4, plots.signed_relative_error(image, spectral.radiance,
+                                                          scored_pixels(spectral_case.camera)[1])
     panels = [("spectral", spectral.radiance[:half]), ("rgb × sun", image[:half]), ("error", error[:half])]
     return ({"atmosphere": label, "sun_elevation_deg": sun, "metrics": metrics},
             (f"{label}, sun {sun:g}°", panels))

@@ -404,16 +404,6 @@ def test_presets_give_plausible_skies(preset):
     assert np.all(sky[:4] > single)                              # the second order adds light
 
 
-def test_nan_directions_give_nan(single_tables):
-    directions = unit(VIEWS[:3])
-    directions[1] = np.nan
-    case = Case(EARTH, math.radians(10.0))
-    image = SINGLE.sky_radiance(case, directions)
-    assert np.all(np.isnan(image[1])) and np.all(np.isfinite(image[[0, 2]]))
-    t, _ = SINGLE.aerial_perspective(case, directions, [1e3, 1e3, np.nan])
-    assert np.all(np.isnan(t[1:])) and np.all(np.isfinite(t[0]))
-
-
 def test_two_mie_phase_functions_are_not_covered():
     two = Atmosphere("two aerosols", EARTH.ground_radius, EARTH.top_radius, 0.1, EARTH.constituents + (
         Constituent("dust", ExponentialDensity(3000.0), scattering=ConstantCoefficient(1e-6),

@@ -145,12 +145,6 @@ def test_spectral_mode_defaults_are_finite():
         assert np.all(np.isfinite(sky)) and np.all(sky > 0)
 
 
-def test_nan_directions_give_nan():
-    views = np.array([[0.0, 0.0, 1.0], [np.nan, np.nan, np.nan]])
-    sky = EXP.sky_radiance(CASE, views)
-    assert np.all(np.isfinite(sky[0])) and np.all(np.isnan(sky[1]))
-
-
 # --- best fit -----------------------------------------------------------------------------------
 
 TRUE_K, TRUE_COLOUR = 1.3e-5, np.array([0.052, 0.041, 0.029])

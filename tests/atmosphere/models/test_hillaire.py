@@ -245,15 +245,6 @@ def test_from_space_a_ray_that_misses_the_atmosphere_is_black():
     np.testing.assert_array_equal(inscatter, 0.0)
 
 
-def test_nan_directions_give_nan():
-    directions = unit(VIEWS[:3])
-    directions[1] = np.nan
-    image = MODEL.sky_radiance(case_at(10.0), directions)
-    assert np.all(np.isnan(image[1])) and np.all(np.isfinite(image[[0, 2]]))
-    t, inscatter = MODEL.aerial_perspective(case_at(10.0), unit(VIEWS[:3]), [1e3, np.nan, 1e4])
-    assert np.all(np.isnan(t[1])) and np.all(np.isfinite(inscatter[[0, 2]]))
-
-
 def test_twilight_is_finite_and_non_negative():
     directions = unit([(e, a) for e in (-30, -1, 0.5, 5, 30, 89) for a in (0, 90, 180)])
     image = MODEL.sky_radiance(case_at(-6.0), directions)

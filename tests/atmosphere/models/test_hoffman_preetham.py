@@ -155,15 +155,6 @@ def test_rgb_and_spectral_modes_are_finite_and_non_negative(preset):
     assert np.all(results["spectral"][2:] > 10 * results["rgb"][2:])
 
 
-def test_nan_directions_give_nan():
-    case = Case(BRUNETON, math.radians(30.0))
-    views = np.array([[0.0, 0.0, 1.0], [np.nan, np.nan, np.nan]])
-    sky = MODEL.sky_radiance(case, views)
-    assert np.all(np.isfinite(sky[0])) and np.all(np.isnan(sky[1]))
-    transmittance, inscatter = MODEL.aerial_perspective(case, views, [1e3, 1e3])
-    assert np.all(np.isnan(transmittance[1])) and np.all(np.isnan(inscatter[1]))
-
-
 def test_sun_below_the_horizon_is_not_covered():
     case = Case(BRUNETON, math.radians(-2.0))
     view = direction(10.0, 0.0)

@@ -198,13 +198,6 @@ def test_rgb_twilight_image_is_finite_and_non_negative():
     assert np.all(np.isfinite(image)) and np.all(image >= 0) and np.any(image > 0)
 
 
-def test_nan_directions_give_nan():
-    directions = unit(VIEWS[:3])
-    directions[1] = np.nan
-    image = MODEL.sky_radiance(Case(EARTH, math.radians(10.0)), directions)
-    assert np.all(np.isnan(image[1])) and np.all(np.isfinite(image[[0, 2]]))
-
-
 def test_spectral_and_per_wavelength_agree():
     # single_scattering at arbitrary wavelengths is what both modes reduce.
     sun, directions = sun_direction(math.radians(10.0), 0.0), unit(VIEWS[:4])

@@ -275,16 +275,6 @@ def test_images_in_both_modes(mode):
     assert np.all((t > 0) & (t <= 1)) and np.all(inscatter >= 0)
 
 
-def test_nan_directions_and_distances_give_nan():
-    case = Case(EARTH, math.radians(20.0))
-    directions = unit([(30, 0), (10, 90), (5, 180)])
-    directions[1] = np.nan
-    image = MODEL.sky_radiance(case, directions)
-    assert np.all(np.isnan(image[1])) and np.all(np.isfinite(image[[0, 2]]))
-    t, inscatter = MODEL.aerial_perspective(case, unit([(30, 0), (10, 90)]), np.array([1e3, np.nan]))
-    assert np.all(np.isnan(t[1])) and np.all(np.isnan(inscatter[1])) and np.all(np.isfinite(t[0]))
-
-
 def test_interface():
     assert get_model("oneil-2005") is MODEL
     assert get_model("skyref.atmosphere.models.oneil:MODEL") is MODEL

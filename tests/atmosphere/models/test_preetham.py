@@ -226,9 +226,9 @@ def test_not_covered():
         MODEL.sun_transmittance(preetham_case(3.0, -2.0))
     with pytest.raises(NotCovered, match="ground"):
         MODEL.sky_radiance(preetham_case(3.0, 30.0, altitude=2000.0), directions)
-    for turbidity in (1.5, 12.0):
+    for outside in (1.5, 12.0):
         with pytest.raises(NotCovered, match="turbidity"):
-            MODEL.sky_radiance(preetham_case(turbidity, 30.0), directions)
+            MODEL.sky_radiance(preetham_case(outside, 30.0), directions)
     with pytest.raises(NotCovered, match="Earth"):
         MODEL.sky_radiance(Case(load_atmosphere("mars"), math.radians(30.0)), directions)
     # Bruneton's demo atmosphere is nearly haze-free: T ≈ 1.05 < 2.

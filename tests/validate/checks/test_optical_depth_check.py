@@ -30,7 +30,8 @@ def test_the_rays_segments_agree_with_skyrefs_geometry(name):
     assert len(families["grazing"]) == 18 and len(families["space"]) == 7
     for family in families.values():
         for h0, mu, _ in family:
-            enter, leave = (float(x) for x in atmosphere_segment(h0, mu, atmosphere.ground_radius, atmosphere.top_radius))
+            enter, leave = (float(x)
+                            for x in atmosphere_segment(h0, mu, atmosphere.ground_radius, atmosphere.top_radius))
             segment = inside(atmosphere, h0, mu)
             if segment is None:
                 assert not math.isfinite(enter)

@@ -17,8 +17,8 @@ def renders(tmp_path_factory):
     cache = sky.reference_cache(tmp_path_factory.mktemp("modes"))
     rgb_case = sky.sky_case(load_atmosphere("earth-bruneton"), 5.0, 32)
     spectral_case = dataclasses.replace(rgb_case, mode="spectral")
-    return (sky.reference(cache, rgb_case, 256, "rgb", print), sky.reference(cache, spectral_case, 256, "spectral", print),
-            spectral_case)
+    return (sky.reference(cache, rgb_case, 256, "rgb", print),
+            sky.reference(cache, spectral_case, 256, "spectral", print), spectral_case)
 
 
 def test_a_case_against_itself_is_exactly_zero(renders):

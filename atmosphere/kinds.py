@@ -1,0 +1,14 @@
+"""Registries of the classes a TOML table names by its ``type`` (density profiles, phase functions).
+
+A base class keeps a dict ``type → class`` and calls :func:`register` from its ``__init_subclass__``,
+so that defining a subclass with ``kind="..."`` is all it takes for the loader to build it.
+"""
+
+
+def register(registry: dict[str, type], cls: type, kind: str, what: str) -> None:
+    """Add ``cls`` to ``registry`` under the TOML type ``kind`` and set ``cls.kind``; TypeError if
+    another class already has that type (``what`` names the family in the message)."""
+    if kind in registry:
+        raise TypeError(f"{what} type {kind!r} is already {registry[kind].__name__}")
+    cls.kind = kind
+    registry[kind] = cls
