@@ -4,7 +4,8 @@ An ``Atmosphere`` is a planet (ground and top-of-atmosphere radii, Lambertian
 ground albedo) and a list of ``Constituent``s. Each constituent has sea-level
 scattering and absorption coefficients β(λ) (m⁻¹), a density profile ρ(h) and a
 phase function; its local coefficients are ρ(h)·β(λ). Coefficients add over
-constituents (seed Eq. 4, 8) and extinction is βex = βab + βsc (seed Eq. 9).
+constituents (Hoffman & Preetham 2002, Eqs. 4 and 8) and extinction is βex = βab + βsc
+(Hoffman & Preetham 2002, Eq. 9).
 
 Shapes: ``altitude`` broadcasts; ``wavelength`` is 1-D (nm); results have shape
 ``altitude.shape + (len(wavelength),)``.
@@ -30,16 +31,36 @@ _PLANET_KEYS = ("ground_radius", "top_radius", "ground_albedo")
 
 
 def _profile(density: DensityProfile, altitude: np.ndarray) -> np.ndarray:
+    """ρ(h) with a trailing wavelength axis of length 1, to multiply a spectrum."""
     return density(np.asarray(altitude, dtype=float))[..., None]
 
 
 def _spectrum(coefficient: Coefficient, wavelength: np.ndarray) -> np.ndarray:
+    """β(λ) (m⁻¹) on the wavelengths (nm) as a 1-D array."""
     return coefficient(np.atleast_1d(np.asarray(wavelength, dtype=float)))
 
 
 def coefficient_from_dict(data: dict[str, Any], where: str = "coefficient") -> Coefficient:
-    """Build a coefficient from its TOML table, dispatching on ``type``; ``where`` is the table's
-    path in error messages (``errors.typed_from_dict``)."""
+    """Coefficient built from its TOML table, dispatching on ``type``.
+
+    Parameters
+    ----------
+    data : dict
+        The table: ``type`` (``constant``, ``power_law``, ``tabulated``, ``rayleigh_air``,
+        ``turbidity`` or ``ozone``) and that class's fields.
+    where : str
+        The table's path in error messages (``errors.typed_from_dict``).
+
+    Returns
+    -------
+    Coefficient
+        The coefficient, β(λ) in m⁻¹ at unit density.
+
+    Raises
+    ------
+    InputError
+        If the type is unknown or a field is missing, unknown or invalid.
+    """
     kinds = {"constant": ConstantCoefficient, "power_law": PowerLawCoefficient,
              "tabulated": TabulatedCoefficient, "rayleigh_air": RayleighAir,
              "turbidity": TurbidityAerosol, "ozone": OzoneAbsorption}
@@ -61,18 +82,56 @@ class Constituent:
     phase: PhaseFunction | None = None
 
     def scattering_coefficient(self, altitude: np.ndarray, wavelength: np.ndarray) -> np.ndarray:
-        """βsc(h, λ) = ρ(h)·βsc(λ), m⁻¹."""
+        """Scattering coefficient βsc(h, λ) = ρ(h)·βsc(λ) of the constituent.
+
+        Parameters
+        ----------
+        altitude : array_like
+            Altitudes h above the ground (m), any shape.
+        wavelength : array_like
+            Vacuum wavelengths λ (nm), a number or 1-D.
+
+        Returns
+        -------
+        numpy.ndarray
+            βsc (m⁻¹), shape ``altitude.shape + (len(wavelength),)``.
+        """
         return _profile(self.density, altitude) * _spectrum(self.scattering, wavelength)
 
     def absorption_coefficient(self, altitude: np.ndarray, wavelength: np.ndarray) -> np.ndarray:
-        """βab(h, λ) = ρ(h)·βab(λ), m⁻¹."""
+        """Absorption coefficient βab(h, λ) = ρ(h)·βab(λ) of the constituent.
+
+        Parameters
+        ----------
+        altitude : array_like
+            Altitudes h above the ground (m), any shape.
+        wavelength : array_like
+            Vacuum wavelengths λ (nm), a number or 1-D.
+
+        Returns
+        -------
+        numpy.ndarray
+            βab (m⁻¹), shape ``altitude.shape + (len(wavelength),)``.
+        """
         return _profile(self.density, altitude) * _spectrum(self.absorption, wavelength)
 
     def extinction(self, wavelength: np.ndarray) -> np.ndarray:
-        """βex(λ) = βsc(λ) + βab(λ) at unit density, m⁻¹ (seed Eq. 9)."""
+        """Extinction coefficient βex(λ) = βsc(λ) + βab(λ) at unit density (Hoffman & Preetham 2002, Eq. 9).
+
+        Parameters
+        ----------
+        wavelength : array_like
+            Vacuum wavelengths λ (nm), a number or 1-D.
+
+        Returns
+        -------
+        numpy.ndarray
+            βex (m⁻¹), shape (len(wavelength),).
+        """
         return _spectrum(self.scattering, wavelength) + _spectrum(self.absorption, wavelength)
 
     def to_dict(self) -> dict[str, Any]:
+        """TOML table of the constituent (a ``[[constituents]]`` entry); no ``phase`` key if it has none."""
         data = {"name": self.name, "density": self.density.to_dict(),
                 "scattering": self.scattering.to_dict(), "absorption": self.absorption.to_dict()}
         if self.phase is not None:
@@ -81,8 +140,27 @@ class Constituent:
 
     @classmethod
     def from_dict(cls, data: dict[str, Any], where: str = "constituent") -> "Constituent":
-        """The constituent of a ``[[constituents]]`` table; ``where`` is its path in error messages
-        (``constituents[1]``), every key checked (``errors.checked_keys``)."""
+        """Constituent of a ``[[constituents]]`` table, every key checked (``errors.checked_keys``).
+
+        Parameters
+        ----------
+        data : dict
+            The table: ``name``, ``density``, optional ``scattering``, ``absorption`` (default
+            zero) and ``phase``.
+        where : str
+            Its path in error messages (``constituents[1]``).
+
+        Returns
+        -------
+        Constituent
+            The constituent.
+
+        Raises
+        ------
+        InputError
+            If a key is unknown, ``name`` or ``density`` is missing, a sub-table is invalid, or a
+            scattering constituent has no phase function.
+        """
         checked_keys(data, [f.name for f in fields(cls)], where)
         if "name" not in data or "density" not in data:
             raise InputError(where, data, "needs a name and a density")
@@ -100,7 +178,11 @@ class Constituent:
 
 @dataclass(frozen=True)
 class Atmosphere:
-    """A spherical planet with a layered atmosphere. Radii in m, albedo in [0, 1]."""
+    """A spherical planet with a layered atmosphere.
+
+    Radii in m (``top_radius`` > ``ground_radius`` > 0), Lambertian ground albedo in [0, 1],
+    constituents with unique names.
+    """
 
     name: str
     ground_radius: float
@@ -111,6 +193,7 @@ class Atmosphere:
     references: tuple[str, ...] = ()
 
     def __post_init__(self):
+        """Check the radii, the albedo and that constituent names are unique (InputError); store tuples."""
         positive("planet.ground_radius", self.ground_radius)
         if not positive("planet.top_radius", self.top_radius) > self.ground_radius:
             raise InputError("planet.top_radius", self.top_radius,
@@ -128,27 +211,101 @@ class Atmosphere:
         return self.top_radius - self.ground_radius
 
     def constituent(self, name: str) -> Constituent:
+        """Constituent of a name.
+
+        Parameters
+        ----------
+        name : str
+            The constituent's name.
+
+        Returns
+        -------
+        Constituent
+            The constituent.
+
+        Raises
+        ------
+        InputError
+            If the atmosphere has no constituent of that name.
+        """
         for c in self.constituents:
             if c.name == name:
                 return c
         raise InputError("constituent", name, f"not in atmosphere {self.name!r}")
 
     def scattering_coefficient(self, altitude: np.ndarray, wavelength: np.ndarray) -> np.ndarray:
-        """Total βsc(h, λ), m⁻¹ (seed Eq. 8)."""
+        """Total scattering coefficient βsc(h, λ) = Σ_c ρ_c(h)·βsc,c(λ) (Hoffman & Preetham 2002, Eq. 8).
+
+        Parameters
+        ----------
+        altitude : array_like
+            Altitudes h above the ground (m), any shape.
+        wavelength : array_like
+            Vacuum wavelengths λ (nm), a number or 1-D.
+
+        Returns
+        -------
+        numpy.ndarray
+            βsc (m⁻¹), shape ``altitude.shape + (len(wavelength),)``.
+        """
         return sum(c.scattering_coefficient(altitude, wavelength) for c in self.constituents)
 
     def absorption_coefficient(self, altitude: np.ndarray, wavelength: np.ndarray) -> np.ndarray:
-        """Total βab(h, λ), m⁻¹."""
+        """Total absorption coefficient βab(h, λ) = Σ_c ρ_c(h)·βab,c(λ).
+
+        Parameters
+        ----------
+        altitude : array_like
+            Altitudes h above the ground (m), any shape.
+        wavelength : array_like
+            Vacuum wavelengths λ (nm), a number or 1-D.
+
+        Returns
+        -------
+        numpy.ndarray
+            βab (m⁻¹), shape ``altitude.shape + (len(wavelength),)``.
+        """
         return sum(c.absorption_coefficient(altitude, wavelength) for c in self.constituents)
 
     def extinction_coefficient(self, altitude: np.ndarray, wavelength: np.ndarray) -> np.ndarray:
-        """Total βex(h, λ) = βsc + βab, m⁻¹ (seed Eq. 9)."""
+        """Total extinction coefficient βex(h, λ) = βsc + βab (Hoffman & Preetham 2002, Eq. 9).
+
+        Parameters
+        ----------
+        altitude : array_like
+            Altitudes h above the ground (m), any shape.
+        wavelength : array_like
+            Vacuum wavelengths λ (nm), a number or 1-D.
+
+        Returns
+        -------
+        numpy.ndarray
+            βex (m⁻¹), shape ``altitude.shape + (len(wavelength),)``.
+        """
         return self.scattering_coefficient(altitude, wavelength) + self.absorption_coefficient(altitude, wavelength)
 
     def with_albedo(self, albedo: float) -> "Atmosphere":
+        """Copy of the atmosphere with another ground albedo.
+
+        Parameters
+        ----------
+        albedo : float
+            Lambertian ground albedo, dimensionless, in [0, 1].
+
+        Returns
+        -------
+        Atmosphere
+            The copy.
+
+        Raises
+        ------
+        InputError
+            If the albedo lies outside [0, 1].
+        """
         return replace(self, ground_albedo=albedo)
 
     def to_dict(self) -> dict[str, Any]:
+        """TOML/JSON document of the atmosphere, read back by ``from_dict``."""
         return {"name": self.name, "description": self.description, "references": list(self.references),
                 "planet": {"ground_radius": self.ground_radius, "top_radius": self.top_radius,
                            "ground_albedo": self.ground_albedo},
@@ -156,8 +313,26 @@ class Atmosphere:
 
     @classmethod
     def from_dict(cls, data: dict[str, Any]) -> "Atmosphere":
-        """The atmosphere of a TOML/JSON document (``to_dict``'s layout); an unknown key in any
-        table is an InputError naming it and the nearest valid key (``errors.checked_keys``)."""
+        """Atmosphere of a TOML/JSON document in ``to_dict``'s layout.
+
+        Parameters
+        ----------
+        data : dict
+            The document: ``name``, ``description``, ``references``, a ``planet`` table
+            (``ground_radius`` and ``top_radius`` in m, ``ground_albedo`` default 0) and the
+            ``constituents`` array of tables.
+
+        Returns
+        -------
+        Atmosphere
+            The atmosphere.
+
+        Raises
+        ------
+        InputError
+            If a table or key is missing or invalid; an unknown key in any table names it and the
+            nearest valid key (``errors.checked_keys``).
+        """
         checked_keys(data, _FILE_KEYS, "")
         planet = data.get("planet")
         if not isinstance(planet, dict):

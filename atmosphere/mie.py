@@ -6,9 +6,10 @@ absorption (miepython's convention); the sign of the imaginary part passed in is
 ignored, because published tables use both n + iκ and n − iκ.
 
 Efficiencies are Q = σ/(πr²): cross-section over the geometric cross-section πr²
-(not the seed's erratum). For a large sphere Q_ext → 2, the extinction paradox
-(Bohren & Huffman 1983, *Absorption and Scattering of Light by Small Particles*,
-ch. 4). Aerosol coefficients follow as β = N·σ, N the number density (m⁻³).
+(Hoffman & Preetham 2002 print another area, an erratum). For a large sphere
+Q_ext → 2, the extinction paradox (Bohren & Huffman 1983, *Absorption and
+Scattering of Light by Small Particles*, ch. 4). Aerosol coefficients follow as
+β = N·σ, N the number density (m⁻³).
 
 Phase functions come back as ``TabulatedPhase`` on angles evenly spaced over
 0–180°. The forward peak of a sphere is about 1/x rad wide (x the size
@@ -24,6 +25,16 @@ import numpy as np
 from skyref.atmosphere.phase import TabulatedPhase
 from skyref.errors import InputError, finite, positive
 
+#: The lognormal rule's nodes reach this many standard deviations beyond the peaks of its weights
+#: n(r)·r^k (``_lognormal_nodes``): the tails beyond hold < 1e-6 of a weight.
+TAIL_DEVIATIONS = 5.0
+#: The largest power k of r whose weighted peak the nodes cover: σ ∝ r⁶ for Rayleigh scattering.
+LARGEST_RADIUS_POWER = 6.0
+#: Radii whose weight (number × σ_sca) is below this fraction of the largest are left out of the
+#: phase average: each costs a Mie phase evaluation, and together they hold at most ``n_radii``
+#: times this fraction of the weight.
+NEGLIGIBLE_WEIGHT = 1e-9
+
 
 def _index(refractive_index: Any) -> complex:
     """m = n − i|κ| as miepython wants it."""
@@ -37,6 +48,7 @@ def _index(refractive_index: Any) -> complex:
 
 
 def _radii(radius_um: Any) -> np.ndarray:
+    """Radii (µm) as a float array after checking they are finite and > 0 (InputError)."""
     r = np.asarray(radius_um, dtype=float)
     if r.size == 0 or not np.all(np.isfinite(r) & (r > 0)):
         raise InputError("mie.radius_um", radius_um, "must be finite and > 0")
@@ -44,20 +56,62 @@ def _radii(radius_um: Any) -> np.ndarray:
 
 
 def _count(field: str, value: Any, minimum: int) -> int:
+    """``value`` as an int after checking it is an integer ≥ ``minimum`` (InputError)."""
     if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < minimum:
         raise InputError(field, value, f"must be an integer >= {minimum}")
     return int(value)
 
 
 def size_parameter(radius_um: np.ndarray, wavelength_nm: float) -> np.ndarray:
-    """x = 2πr/λ, dimensionless (radius in µm, wavelength in nm)."""
+    """Size parameter x = 2πr/λ of a sphere.
+
+    Parameters
+    ----------
+    radius_um : array_like
+        Sphere radii r (µm), finite and > 0, any shape.
+    wavelength_nm : float
+        Vacuum wavelength λ (nm), > 0.
+
+    Returns
+    -------
+    numpy.ndarray
+        x, dimensionless, the shape of ``radius_um``.
+
+    Raises
+    ------
+    InputError
+        If a radius or the wavelength is not finite and > 0.
+    """
     return 2 * np.pi * _radii(radius_um) * 1e3 / positive("mie.wavelength_nm", wavelength_nm)
 
 
 def mie_efficiencies(radius_um: np.ndarray, refractive_index: complex,
                      wavelength_nm: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(Q_ext, Q_sca, g) of a sphere: extinction and scattering efficiencies σ/(πr²)
-    (dimensionless) and the asymmetry parameter g = ⟨cos θ⟩. Vectorised over the radius."""
+    """Extinction and scattering efficiencies and asymmetry parameter of a sphere.
+
+    Q = σ/(πr²) and g = ⟨cos θ⟩, vectorised over the radius.
+
+    Parameters
+    ----------
+    radius_um : array_like
+        Sphere radii r (µm), finite and > 0, any shape.
+    refractive_index : complex
+        m = n − iκ relative to air (n > 0; the sign of the imaginary part is ignored).
+    wavelength_nm : float
+        Vacuum wavelength λ (nm), > 0.
+
+    Returns
+    -------
+    q_ext, q_sca : numpy.ndarray
+        Q_ext and Q_sca, dimensionless, the shape of ``radius_um``.
+    g : numpy.ndarray
+        The asymmetry parameter, dimensionless, same shape.
+
+    Raises
+    ------
+    InputError
+        If a radius, the refractive index or the wavelength is out of its range.
+    """
     q_ext, q_sca, _, g = miepython.efficiencies_mx(_index(refractive_index),
                                                    size_parameter(radius_um, wavelength_nm))
     return q_ext, q_sca, g
@@ -65,7 +119,27 @@ def mie_efficiencies(radius_um: np.ndarray, refractive_index: complex,
 
 def mie_cross_sections(radius_um: np.ndarray, refractive_index: complex,
                        wavelength_nm: float) -> tuple[np.ndarray, np.ndarray]:
-    """(σ_ext, σ_sca) of a sphere in m²: σ = Q·πr². Vectorised over the radius."""
+    """Extinction and scattering cross-sections σ = Q·πr² of a sphere, vectorised over the radius.
+
+    Parameters
+    ----------
+    radius_um : array_like
+        Sphere radii r (µm), finite and > 0, any shape.
+    refractive_index : complex
+        m = n − iκ relative to air (n > 0; the sign of the imaginary part is ignored).
+    wavelength_nm : float
+        Vacuum wavelength λ (nm), > 0.
+
+    Returns
+    -------
+    sigma_ext, sigma_sca : numpy.ndarray
+        σ_ext and σ_sca (m²), the shape of ``radius_um``.
+
+    Raises
+    ------
+    InputError
+        If a radius, the refractive index or the wavelength is out of its range.
+    """
     q_ext, q_sca, _ = mie_efficiencies(radius_um, refractive_index, wavelength_nm)
     area = np.pi * (_radii(radius_um) * 1e-6) ** 2
     return q_ext * area, q_sca * area
@@ -84,8 +158,29 @@ def _unpolarised(radius_um: float, m: complex, wavelength_nm: float, angles: np.
 
 def mie_phase(radius_um: float, refractive_index: complex, wavelength_nm: float,
               n_angles: int = 1801) -> TabulatedPhase:
-    """The phase function of one sphere for unpolarised light, tabulated at
-    ``n_angles`` angles evenly spaced over 0–180°."""
+    """Phase function of one sphere for unpolarised light, tabulated.
+
+    Parameters
+    ----------
+    radius_um : float
+        Sphere radius r (µm), > 0.
+    refractive_index : complex
+        m = n − iκ relative to air (n > 0; the sign of the imaginary part is ignored).
+    wavelength_nm : float
+        Vacuum wavelength λ (nm), > 0.
+    n_angles : int
+        Number of scattering angles, evenly spaced over 0–180°, ≥ 2.
+
+    Returns
+    -------
+    TabulatedPhase
+        Φ at the angles, normalised to ∫Φ dω = 1.
+
+    Raises
+    ------
+    InputError
+        If the radius, ``n_angles``, the refractive index or the wavelength is out of its range.
+    """
     angles = _angles(n_angles)
     values = _unpolarised(positive("mie.radius_um", radius_um), _index(refractive_index),
                           wavelength_nm, angles)
@@ -94,17 +189,20 @@ def mie_phase(radius_um: float, refractive_index: complex, wavelength_nm: float,
 
 def _lognormal_nodes(median_radius_um: float, geometric_std: float,
                      n_radii: int) -> tuple[np.ndarray, np.ndarray]:
-    """Radii (µm) and weights (summing to 1) of the trapezoid rule for the number
-    distribution dN/d ln r ∝ exp(−z²/2), z = ln(r/r_m)/ln σg.
+    """Radii and weights of the trapezoid rule for a lognormal number distribution.
+
+    Radii in µm, weights summing to 1, for dN/d ln r ∝ exp(−z²/2), z = ln(r/r_m)/ln σg.
 
     The nodes span z ∈ [−5, 5 + 6 ln σg]: a weight n(r)·r^k peaks at z = k ln σg, and
     k runs from 0 (number) through 2 (large spheres, σ ∝ r²) to 6 (Rayleigh scattering,
-    σ ∝ r⁶), so every such peak lies at least 5 standard deviations inside."""
+    σ ∝ r⁶), so every such peak lies at least ``TAIL_DEVIATIONS`` standard deviations inside
+    (k ≤ ``LARGEST_RADIUS_POWER``).
+    """
     r_m = positive("mie.median_radius_um", median_radius_um)
     if finite("mie.geometric_std", geometric_std) <= 1:
         raise InputError("mie.geometric_std", geometric_std, "must be > 1")
     s = math.log(geometric_std)
-    z = np.linspace(-5.0, 5.0 + 6.0 * s, _count("mie.n_radii", n_radii, 2))
+    z = np.linspace(-TAIL_DEVIATIONS, TAIL_DEVIATIONS + LARGEST_RADIUS_POWER * s, _count("mie.n_radii", n_radii, 2))
     weights = np.exp(-0.5 * z * z)
     weights[[0, -1]] *= 0.5
     return r_m * np.exp(s * z), weights / weights.sum()
@@ -113,11 +211,36 @@ def _lognormal_nodes(median_radius_um: float, geometric_std: float,
 def lognormal_mie_cross_sections(median_radius_um: float, geometric_std: float,
                                  refractive_index: complex, wavelength_nm: float,
                                  n_radii: int = 1000) -> tuple[float, float]:
-    """(σ̄_ext, σ̄_sca) in m²: cross-sections averaged over a lognormal number
-    distribution of median radius r_m (µm) and geometric standard deviation σg > 1,
-    so that β = N·σ̄ for N particles per m³. The rule on ``n_radii`` radii samples the
-    resonance ripple of large spheres; if absorption is weak and σg broad, check that
-    doubling ``n_radii`` changes nothing that matters."""
+    """Extinction and scattering cross-sections averaged over a lognormal number distribution.
+
+    The distribution has median radius r_m (µm) and geometric standard deviation σg > 1, so that
+    β = N·σ̄ for N particles per m³. The rule on ``n_radii`` radii samples the resonance ripple
+    of large spheres; if absorption is weak and σg broad, check that doubling ``n_radii``
+    changes nothing that matters.
+
+    Parameters
+    ----------
+    median_radius_um : float
+        Median radius r_m (µm), > 0.
+    geometric_std : float
+        Geometric standard deviation σg, dimensionless, > 1.
+    refractive_index : complex
+        m = n − iκ relative to air (n > 0; the sign of the imaginary part is ignored).
+    wavelength_nm : float
+        Vacuum wavelength λ (nm), > 0.
+    n_radii : int
+        Radii of the trapezoid rule, ≥ 2.
+
+    Returns
+    -------
+    sigma_ext, sigma_sca : float
+        σ̄_ext and σ̄_sca (m²).
+
+    Raises
+    ------
+    InputError
+        If a parameter is out of its range.
+    """
     radii, weights = _lognormal_nodes(median_radius_um, geometric_std, n_radii)
     ext, sca = mie_cross_sections(radii, refractive_index, wavelength_nm)
     return float(weights @ ext), float(weights @ sca)
@@ -126,19 +249,46 @@ def lognormal_mie_cross_sections(median_radius_um: float, geometric_std: float,
 def lognormal_mie_phase(median_radius_um: float, geometric_std: float, refractive_index: complex,
                         wavelength_nm: float, n_angles: int = 1801,
                         n_radii: int = 200) -> TabulatedPhase:
-    """The phase function of a lognormal number distribution of spheres (median radius
-    r_m in µm, geometric standard deviation σg > 1), each sphere weighted by number ×
-    scattering cross-section: Φ̄(μ) = ∫n(r)σ_sca(r)Φ(μ; r)dr / ∫n(r)σ_sca(r)dr.
-    Radii whose weight is below 1e-9 of the largest are left out.
+    """Phase function of a lognormal number distribution of spheres, tabulated.
+
+    Median radius r_m in µm, geometric standard deviation σg > 1; each sphere is weighted by
+    number × scattering cross-section: Φ̄(μ) = ∫n(r)σ_sca(r)Φ(μ; r)dr / ∫n(r)σ_sca(r)dr.
+    Radii whose weight is below ``NEGLIGIBLE_WEIGHT`` (1e-9) of the largest are left out.
 
     Each radius costs one Mie phase evaluation, so ``n_radii`` is kept modest. With
     the default, ⟨μ⟩ is within 1e-4 of a converged rule for r_m = 0.2 µm, σg = 1.6,
     m = 1.5 − 0.005i at 550 nm, but a broad distribution of non-absorbing spheres
     (r_m = 0.5 µm, σg = 2, m = 1.5) is off by 7e-3, from the unresolved resonance
-    ripple: there, raise ``n_radii`` until ⟨μ⟩ settles."""
+    ripple: there, raise ``n_radii`` until ⟨μ⟩ settles.
+
+    Parameters
+    ----------
+    median_radius_um : float
+        Median radius r_m (µm), > 0.
+    geometric_std : float
+        Geometric standard deviation σg, dimensionless, > 1.
+    refractive_index : complex
+        m = n − iκ relative to air (n > 0; the sign of the imaginary part is ignored).
+    wavelength_nm : float
+        Vacuum wavelength λ (nm), > 0.
+    n_angles : int
+        Number of scattering angles, evenly spaced over 0–180°, ≥ 2.
+    n_radii : int
+        Radii of the trapezoid rule, ≥ 2.
+
+    Returns
+    -------
+    TabulatedPhase
+        Φ̄ at the angles, normalised to ∫Φ̄ dω = 1.
+
+    Raises
+    ------
+    InputError
+        If a parameter is out of its range.
+    """
     m, angles = _index(refractive_index), _angles(n_angles)
     radii, weights = _lognormal_nodes(median_radius_um, geometric_std, n_radii)
     weights = weights * mie_cross_sections(radii, m, wavelength_nm)[1]
-    keep = weights > 1e-9 * weights.max()
+    keep = weights > NEGLIGIBLE_WEIGHT * weights.max()
     values = sum(w * _unpolarised(r, m, wavelength_nm, angles) for r, w in zip(radii[keep], weights[keep]))
     return TabulatedPhase(tuple(angles), tuple(values))

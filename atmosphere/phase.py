@@ -8,7 +8,7 @@ An asymmetry g > 0 means forward-peaked, as in Mitsuba's ``hg`` (whose ``wi``
 points back along the incoming ray, so there μ = dot(−wi, wo)).
 
 Every phase function Φ is per steradian and normalised over the sphere,
-∫Φ dω = 2π∫Φ(μ) dμ = 1 (seed Eq. 10). Each one is a class, the single source for the
+∫Φ dω = 2π∫Φ(μ) dμ = 1 (Hoffman & Preetham 2002, Eq. 10). Each one is a class, the single source for the
 numpy API and the Mitsuba plugins (``skyref.plugins.phase``), with its kernels written once
 against an array namespace ``xp`` (``skyref.atmosphere.arrays``: numpy or Dr.Jit):
 
@@ -36,17 +36,22 @@ from typing import Any, ClassVar
 import numpy as np
 
 from skyref.atmosphere.arrays import NUMPY
-from skyref.atmosphere.kinds import register
+from skyref.atmosphere.kinds import register_kind
 from skyref.errors import InputError, finite, in_range, table, typed_from_dict
 
 #: 1/(4π), sr⁻¹: the isotropic phase function.
 INV_FOUR_PI = 1 / (4 * np.pi)
+
+#: A table whose ∫Φ dω is this close to 1 is kept as given, not rescaled, so that ``to_dict`` →
+#: ``phase_from_dict`` gives back an equal table (rescaling by 1 ± rounding would change its last bits).
+NORMALISED_TOLERANCE = 1e-12
 
 #: The phase function classes by TOML ``type``, filled by defining ``PhaseFunction`` subclasses.
 PHASES: dict[str, type] = {}
 
 
 def _array(x: np.ndarray) -> np.ndarray:
+    """``x`` as a float64 numpy array."""
     return np.asarray(x, dtype=float)
 
 
@@ -57,37 +62,120 @@ class PhaseFunction:
     kind: ClassVar[str]
 
     def __init_subclass__(cls, kind: str, **kwargs):
+        """Register the subclass in ``PHASES``.
+
+        Parameters
+        ----------
+        kind : str
+            Its TOML ``type``, unique among phase functions (TypeError otherwise).
+        **kwargs
+            Passed on to ``object.__init_subclass__``.
+        """
         super().__init_subclass__(**kwargs)
-        register(PHASES, cls, kind, "phase function")
+        register_kind(PHASES, cls, kind, "phase function")
 
     def value(self, xp, mu):
-        """Φ(μ), sr⁻¹, in the namespace ``xp``'s arrays."""
+        """Phase function Φ(μ), in the namespace ``xp``'s arrays.
+
+        Parameters
+        ----------
+        xp : namespace
+            Array namespace (``skyref.atmosphere.arrays``): ``NUMPY`` or ``drjit_namespace()``.
+        mu : array
+            Cosines μ of the scattering angle, in [−1, 1], an array of ``xp``.
+
+        Returns
+        -------
+        array
+            Φ(μ) (sr⁻¹), an array of ``xp`` of μ's shape.
+        """
         raise NotImplementedError
 
     def cosine(self, xp, u):
-        """μ drawn from uniform u in [0, 1)."""
+        """Cosine μ drawn from uniform u in [0, 1), a deterministic map; the azimuth is uniform.
+
+        Parameters
+        ----------
+        xp : namespace
+            Array namespace (``skyref.atmosphere.arrays``): ``NUMPY`` or ``drjit_namespace()``.
+        u : array
+            Uniform numbers in [0, 1), an array of ``xp``.
+
+        Returns
+        -------
+        array
+            μ in [−1, 1], an array of ``xp`` of u's shape.
+        """
         raise NotImplementedError
 
     def sampling_pdf(self, xp, mu):
-        """The pdf (sr⁻¹) of ``cosine``'s draws at μ: Φ, for a phase function sampled exactly."""
+        """Pdf of ``cosine``'s draws at μ: Φ, for a phase function sampled exactly.
+
+        Parameters
+        ----------
+        xp : namespace
+            Array namespace (``skyref.atmosphere.arrays``): ``NUMPY`` or ``drjit_namespace()``.
+        mu : array
+            Cosines μ of the scattering angle, in [−1, 1], an array of ``xp``.
+
+        Returns
+        -------
+        array
+            The pdf (sr⁻¹; over μ alone 2π times it), an array of ``xp`` of μ's shape.
+        """
         return self.value(xp, mu)
 
     def __call__(self, mu: np.ndarray) -> np.ndarray:
-        """Φ(μ), sr⁻¹, float64."""
+        """Phase function Φ(μ) in numpy, float64.
+
+        Parameters
+        ----------
+        mu : array_like
+            Cosines μ of the scattering angle, in [−1, 1], any shape.
+
+        Returns
+        -------
+        numpy.ndarray
+            Φ(μ) (sr⁻¹), float64, the shape of ``mu``.
+        """
         return self.value(NUMPY, _array(mu))
 
     def sample(self, u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """(μ, pdf) from uniform u in [0, 1), float64."""
+        """Cosines drawn from uniform numbers, with their pdf, in numpy (float64).
+
+        Parameters
+        ----------
+        u : array_like
+            Uniform numbers in [0, 1), any shape.
+
+        Returns
+        -------
+        mu : numpy.ndarray
+            μ in [−1, 1], the shape of ``u``.
+        pdf : numpy.ndarray
+            The pdf of the draw (sr⁻¹), ``pdf(mu)``.
+        """
         mu = self.cosine(NUMPY, _array(u))
         return mu, self.pdf(mu)
 
     def pdf(self, mu: np.ndarray) -> np.ndarray:
-        """The pdf of ``sample`` at μ, sr⁻¹."""
+        """Pdf of ``sample``'s draws at μ, in numpy (float64).
+
+        Parameters
+        ----------
+        mu : array_like
+            Cosines μ of the scattering angle, in [−1, 1], any shape.
+
+        Returns
+        -------
+        numpy.ndarray
+            The pdf (sr⁻¹; over μ alone 2π times it), the shape of ``mu``.
+        """
         return self.sampling_pdf(NUMPY, _array(mu))
 
     @property
     def mean_cosine(self) -> float:
-        """⟨μ⟩ = 2π∫Φ(μ) μ dμ."""
+        """Mean cosine ⟨μ⟩ = 2π∫Φ(μ) μ dμ, dimensionless."""
         raise NotImplementedError
 
     @property
@@ -97,8 +185,11 @@ class PhaseFunction:
 
     @property
     def lobe_asymmetry(self) -> float | None:
-        """The asymmetry g of a Henyey–Greenstein lobe that follows Φ's forward peak (the fast
-        integrator draws directions toward the sun from it), None where Φ has no such lobe."""
+        """Asymmetry g of a Henyey–Greenstein lobe that follows Φ's forward peak, or None.
+
+        The fast integrator draws directions toward the sun from that lobe; None where Φ has no
+        such lobe.
+        """
         return None
 
     def to_dict(self) -> dict[str, Any]:
@@ -108,28 +199,61 @@ class PhaseFunction:
 
 
 def _asymmetry(g: Any) -> float:
+    """g as a float after checking it lies in (−1, 1) (InputError)."""
     return in_range("phase.g", g, -1, 1, open_ends=True)
 
 
 def hg_value(xp, g: float, mu):
-    """Henyey–Greenstein Φ(μ) = (1−g²)/(4π t^{3/2}), sr⁻¹ (seed Eq. 18), with
-    t = 1+g²−2gμ written (1−g)² + 2g(1−μ): no cancellation near μ = 1, where Φ peaks.
+    """Henyey–Greenstein phase function Φ(μ) = (1−g²)/(4π t^{3/2}), t = 1+g²−2gμ (Hoffman & Preetham 2002, Eq. 18).
 
-    The seed prints (1−g)² in the numerator, an erratum: (1−g²) is what makes
-    ∫Φ dω = 1 (Henyey & Greenstein 1941, ApJ 93, 70)."""
+    t is written (1−g)² + 2g(1−μ): no cancellation near μ = 1, where Φ peaks.
+
+    Hoffman & Preetham 2002, Eq. 18 prints (1−g)² in the numerator, an erratum: (1−g²) is what
+    makes ∫Φ dω = 1 (Henyey & Greenstein 1941, ApJ 93, 70). g > 0 is forward-peaked, as in
+    Mitsuba's ``hg``.
+
+    Parameters
+    ----------
+    xp : namespace
+        Array namespace (``skyref.atmosphere.arrays``): ``NUMPY`` or ``drjit_namespace()``.
+    g : float
+        Asymmetry, dimensionless, in (−1, 1); g > 0 is forward-peaked.
+    mu : array
+        Cosines μ of the scattering angle, in [−1, 1], an array of ``xp``.
+
+    Returns
+    -------
+    array
+        Φ(μ) (sr⁻¹), an array of ``xp`` of μ's shape.
+    """
     t = (1 - g) ** 2 + 2 * g * (1 - mu)
     return INV_FOUR_PI * (1 - g * g) / (t * xp.sqrt(t))
 
 
 def hg_cosine(xp, g: float, u):
-    """μ = F⁻¹(u) for Henyey–Greenstein, whose CDF over μ is
-    F(μ) = (1−g²)/(2g)·[(1+g²−2gμ)^{−1/2} − (1+g)^{−1}].
+    """Cosine μ = F⁻¹(u) drawn from the Henyey–Greenstein phase function.
 
+    The CDF over μ is F(μ) = (1−g²)/(2g)·[(1+g²−2gμ)^{−1/2} − (1+g)^{−1}].
     The textbook inverse μ = (1+g²−s²)/(2g), s = (1−g²)/(1+gξ), ξ = 2u−1, is 0/0
     at g = 0; the same expression expanded,
     μ = (ξ+g)/(1+gξ) + g(1−g²)(1−ξ²)/(2(1+gξ)²),
     is exact for every |g| < 1 and becomes the isotropic μ = ξ at g = 0
-    (below, 1−ξ² is written 4u(1−u))."""
+    (below, 1−ξ² is written 4u(1−u)).
+
+    Parameters
+    ----------
+    xp : namespace
+        Array namespace (``skyref.atmosphere.arrays``): ``NUMPY`` or ``drjit_namespace()``.
+    g : float
+        Asymmetry, dimensionless, in (−1, 1); g > 0 is forward-peaked.
+    u : array
+        Uniform numbers in [0, 1), an array of ``xp``.
+
+    Returns
+    -------
+    array
+        μ in [−1, 1], an array of ``xp`` of u's shape.
+    """
     xi = 2 * u - 1
     d = 1 + g * xi
     return xp.clip((xi + g) / d + 2 * g * (1 - g * g) * u * (1 - u) / (d * d), -1.0, 1.0)
@@ -141,11 +265,13 @@ class RayleighPhase(PhaseFunction, kind="rayleigh"):
 
     Φ(μ) = 3/(16π)·(1+3γ+(1−γ)μ²)/(1+2γ), γ = ρ/(2−ρ), sr⁻¹
     (Chandrasekhar 1950, *Radiative Transfer* §18; Bucholtz 1995, Appl. Opt. 34(15)),
-    which is the seed's 3/(16π)(1+μ²) (Eq. 17) at ρ = 0. Earth's air has ρ ≈ 0.03."""
+    which is 3/(16π)(1+μ²) (Hoffman & Preetham 2002, Eq. 17) at ρ = 0. Earth's air has ρ ≈ 0.03.
+    """
 
     depolarisation: float = 0.0
 
     def __post_init__(self):
+        """Check that ρ is finite and in [0, 0.5) (InputError)."""
         rho = finite("phase.depolarisation", self.depolarisation)
         if not 0 <= rho < 0.5:
             raise InputError("phase.depolarisation", self.depolarisation, "must lie in [0, 0.5)")
@@ -157,16 +283,43 @@ class RayleighPhase(PhaseFunction, kind="rayleigh"):
         return self.depolarisation / (2 - self.depolarisation)
 
     def value(self, xp, mu):
+        """Rayleigh phase function Φ(μ) = 3/(16π)·(1+3γ+(1−γ)μ²)/(1+2γ).
+
+        Parameters
+        ----------
+        xp : namespace
+            Array namespace (``skyref.atmosphere.arrays``): ``NUMPY`` or ``drjit_namespace()``.
+        mu : array
+            Cosines μ of the scattering angle, in [−1, 1], an array of ``xp``.
+
+        Returns
+        -------
+        array
+            Φ(μ) (sr⁻¹), an array of ``xp`` of μ's shape.
+        """
         gamma = self.gamma
         return 3 / (16 * np.pi) * (1 + 3 * gamma + (1 - gamma) * mu * mu) / (1 + 2 * gamma)
 
     def cosine(self, xp, u):
-        """Exact inversion.
+        """Cosine μ drawn from Φ by exact inversion of its CDF.
 
         With a = 1+3γ, b = 1−γ the CDF is F(μ) = 3/(8(1+2γ))·[a(μ+1) + b(μ³+1)/3];
         F(μ) = u is the depressed cubic μ³ + pμ + q = 0 with p = 3a/b > 0 and
         q = 1 + 3a/b − 8(1+2γ)u/b, whose one real root is
-        μ = −2√(p/3)·sinh(⅓ arsinh(3q/(2p)·√(3/p)))  (hyperbolic form of Cardano's formula)."""
+        μ = −2√(p/3)·sinh(⅓ arsinh(3q/(2p)·√(3/p)))  (hyperbolic form of Cardano's formula).
+
+        Parameters
+        ----------
+        xp : namespace
+            Array namespace (``skyref.atmosphere.arrays``): ``NUMPY`` or ``drjit_namespace()``.
+        u : array
+            Uniform numbers in [0, 1), an array of ``xp``.
+
+        Returns
+        -------
+        array
+            μ in [−1, 1], an array of ``xp`` of u's shape.
+        """
         gamma = self.gamma
         p = 3 * (1 + 3 * gamma) / (1 - gamma)
         q = 1 + p - 8 * (1 + 2 * gamma) * u / (1 - gamma)
@@ -175,63 +328,140 @@ class RayleighPhase(PhaseFunction, kind="rayleigh"):
 
     @property
     def mean_cosine(self) -> float:
+        """0: Φ is even in μ."""
         return 0.0
 
 
 @dataclass(frozen=True)
 class HenyeyGreenstein(PhaseFunction, kind="henyey_greenstein"):
-    """Henyey–Greenstein, Φ(μ) = (1−g²)/(4π(1+g²−2gμ)^{3/2}) sr⁻¹ with |g| < 1 (seed Eq. 18,
-    with its (1−g)² erratum corrected to (1−g²)); g > 0 is forward-peaked."""
+    """Henyey–Greenstein phase function Φ(μ) = (1−g²)/(4π(1+g²−2gμ)^{3/2}) sr⁻¹ with |g| < 1.
+
+    Hoffman & Preetham 2002, Eq. 18, with its (1−g)² erratum corrected to (1−g²), the
+    normalisation that makes ∫Φ dω = 1; g > 0 is forward-peaked, as in Mitsuba's ``hg``.
+    """
 
     g: float
 
     def __post_init__(self):
+        """Check that g lies in (−1, 1) (InputError)."""
         object.__setattr__(self, "g", _asymmetry(self.g))
 
     def value(self, xp, mu):
+        """Henyey–Greenstein phase function Φ(μ) (``hg_value``).
+
+        Parameters
+        ----------
+        xp : namespace
+            Array namespace (``skyref.atmosphere.arrays``): ``NUMPY`` or ``drjit_namespace()``.
+        mu : array
+            Cosines μ of the scattering angle, in [−1, 1], an array of ``xp``.
+
+        Returns
+        -------
+        array
+            Φ(μ) (sr⁻¹), an array of ``xp`` of μ's shape.
+        """
         return hg_value(xp, self.g, mu)
 
     def cosine(self, xp, u):
-        """Exact inversion of the CDF."""
+        """Cosine μ drawn from Φ by exact inversion of the CDF (``hg_cosine``).
+
+        Parameters
+        ----------
+        xp : namespace
+            Array namespace (``skyref.atmosphere.arrays``): ``NUMPY`` or ``drjit_namespace()``.
+        u : array
+            Uniform numbers in [0, 1), an array of ``xp``.
+
+        Returns
+        -------
+        array
+            μ in [−1, 1], an array of ``xp`` of u's shape.
+        """
         return hg_cosine(xp, self.g, u)
 
     @property
     def mean_cosine(self) -> float:
+        """g."""
         return self.g
 
     @property
     def isotropic(self) -> bool:
+        """True where g = 0."""
         return self.g == 0
 
     @property
     def lobe_asymmetry(self) -> float:
+        """g: Φ is itself the lobe."""
         return self.g
 
 
 @dataclass(frozen=True)
 class CornetteShanks(PhaseFunction, kind="cornette_shanks"):
-    """Cornette–Shanks, Φ(μ) = 3/(8π)·(1−g²)(1+μ²)/((2+g²)(1+g²−2gμ)^{3/2}) sr⁻¹, |g| < 1
-    (Cornette & Shanks 1992, Appl. Opt. 31(16), 3152): a Henyey–Greenstein lobe times a
+    """Cornette–Shanks phase function Φ(μ) = 3/(8π)·(1−g²)(1+μ²)/((2+g²)(1+g²−2gμ)^{3/2}) sr⁻¹, |g| < 1.
+
+    Cornette & Shanks 1992, Appl. Opt. 31(16), 3152: a Henyey–Greenstein lobe times a
     Rayleigh-like (1+μ²), closer to Mie theory for small g. Its mean cosine is not g.
 
     Sampling draws μ from the Henyey–Greenstein lobe with the same g, so ``sample`` and
-    ``pdf`` return the HG pdf, not Φ; the weight Φ/pdf = 3(1+μ²)/(2(2+g²)) ≤ 3/(2+g²)."""
+    ``pdf`` return the HG pdf, not Φ; the weight Φ/pdf = 3(1+μ²)/(2(2+g²)) ≤ 3/(2+g²).
+    """
 
     g: float
 
     def __post_init__(self):
+        """Check that g lies in (−1, 1) (InputError)."""
         object.__setattr__(self, "g", _asymmetry(self.g))
 
     def value(self, xp, mu):
-        """Φ(μ) = HG(g, μ)·3(1+μ²)/(2(2+g²))."""
+        """Cornette–Shanks phase function Φ(μ) = HG(g, μ)·3(1+μ²)/(2(2+g²)).
+
+        Parameters
+        ----------
+        xp : namespace
+            Array namespace (``skyref.atmosphere.arrays``): ``NUMPY`` or ``drjit_namespace()``.
+        mu : array
+            Cosines μ of the scattering angle, in [−1, 1], an array of ``xp``.
+
+        Returns
+        -------
+        array
+            Φ(μ) (sr⁻¹), an array of ``xp`` of μ's shape.
+        """
         return hg_value(xp, self.g, mu) * (1.5 / (2 + self.g * self.g)) * (1 + mu * mu)
 
     def cosine(self, xp, u):
-        """μ from the HG lobe with the same g."""
+        """Cosine μ drawn from the HG lobe with the same g (``hg_cosine``), not from Φ.
+
+        Parameters
+        ----------
+        xp : namespace
+            Array namespace (``skyref.atmosphere.arrays``): ``NUMPY`` or ``drjit_namespace()``.
+        u : array
+            Uniform numbers in [0, 1), an array of ``xp``.
+
+        Returns
+        -------
+        array
+            μ in [−1, 1], an array of ``xp`` of u's shape.
+        """
         return hg_cosine(xp, self.g, u)
 
     def sampling_pdf(self, xp, mu):
-        """The HG lobe's pdf."""
+        """Pdf of ``cosine``'s draws: the HG lobe's, ``hg_value(xp, g, mu)``.
+
+        Parameters
+        ----------
+        xp : namespace
+            Array namespace (``skyref.atmosphere.arrays``): ``NUMPY`` or ``drjit_namespace()``.
+        mu : array
+            Cosines μ of the scattering angle, in [−1, 1], an array of ``xp``.
+
+        Returns
+        -------
+        array
+            The pdf (sr⁻¹; over μ alone 2π times it), an array of ``xp`` of μ's shape.
+        """
         return hg_value(xp, self.g, mu)
 
     @property
@@ -251,18 +481,47 @@ class IsotropicPhase(PhaseFunction, kind="isotropic"):
     """Φ = 1/(4π) sr⁻¹: every direction alike."""
 
     def value(self, xp, mu):
+        """Isotropic phase function Φ(μ) = 1/(4π).
+
+        Parameters
+        ----------
+        xp : namespace
+            Array namespace (``skyref.atmosphere.arrays``): ``NUMPY`` or ``drjit_namespace()``.
+        mu : array
+            Cosines μ of the scattering angle, in [−1, 1], an array of ``xp``.
+
+        Returns
+        -------
+        array
+            Φ(μ) (sr⁻¹), an array of ``xp`` of μ's shape.
+        """
         return xp.full(mu, INV_FOUR_PI)
 
     def cosine(self, xp, u):
-        """μ = 2u − 1, exact."""
+        """Cosine μ = 2u − 1, exact.
+
+        Parameters
+        ----------
+        xp : namespace
+            Array namespace (``skyref.atmosphere.arrays``): ``NUMPY`` or ``drjit_namespace()``.
+        u : array
+            Uniform numbers in [0, 1), an array of ``xp``.
+
+        Returns
+        -------
+        array
+            μ in [−1, 1], an array of ``xp`` of u's shape.
+        """
         return 2 * u - 1
 
     @property
     def mean_cosine(self) -> float:
+        """0."""
         return 0.0
 
     @property
     def isotropic(self) -> bool:
+        """True."""
         return True
 
 
@@ -273,13 +532,16 @@ class TabulatedPhase(PhaseFunction, kind="tabulated"):
     ``angles`` are in degrees, strictly increasing from 0 to 180; ``values`` (≥ 0, any
     scale) are Φ at those angles. Between the nodes Φ is linear in μ = cos θ. The
     values are rescaled at construction so that the exact integral of that
-    piecewise-linear function is ∫Φ dω = 1 (a table already normalised to 1e-12 is
-    kept as given, so ``to_dict`` → ``phase_from_dict`` gives back an equal table)."""
+    piecewise-linear function is ∫Φ dω = 1 (a table already normalised to
+    ``NORMALISED_TOLERANCE`` is kept as given, so ``to_dict`` → ``phase_from_dict`` gives
+    back an equal table).
+    """
 
     angles: tuple[float, ...]
     values: tuple[float, ...]
 
     def __post_init__(self):
+        """Check the table (InputError) and normalise it to ∫Φ dω = 1."""
         angles, values = table("phase.angles", self.angles, "phase.values", self.values)
         if angles[0] != 0 or angles[-1] != 180:
             raise InputError("phase.angles", list(self.angles), "must run from 0 to 180 degrees")
@@ -287,7 +549,7 @@ class TabulatedPhase(PhaseFunction, kind="tabulated"):
         total = 2 * np.pi * float(np.sum(_segment_integrals(mu, phi)))
         if total <= 0:
             raise InputError("phase.values", list(self.values), "must not all be zero")
-        if abs(total - 1) > 1e-12:
+        if abs(total - 1) > NORMALISED_TOLERANCE:
             values = tuple(v / total for v in values)
         object.__setattr__(self, "angles", angles)
         object.__setattr__(self, "values", values)
@@ -300,30 +562,67 @@ class TabulatedPhase(PhaseFunction, kind="tabulated"):
         return mu, phi, cdf
 
     def value(self, xp, mu):
-        """Φ(μ), linear in μ between the nodes; numpy only (Dr.Jit: ``plugins.phase.JitTable``)."""
+        """Tabulated phase function Φ(μ), linear in μ between the nodes.
+
+        The nodes are looked up and interpolated in float64 in either namespace, so that closely
+        spaced forward nodes (cos θ ≈ 1) keep their spacing.
+
+        Parameters
+        ----------
+        xp : namespace
+            Array namespace (``skyref.atmosphere.arrays``): ``NUMPY`` or ``drjit_namespace()``.
+        mu : array
+            Cosines μ of the scattering angle, in [−1, 1], an array of ``xp``.
+
+        Returns
+        -------
+        array
+            Φ(μ) (sr⁻¹), a float64 array of ``xp`` of μ's shape.
+        """
         nodes, phi, _ = self._table
-        return np.interp(mu, nodes, phi)
+        x = xp.clip(xp.wide(mu), -1.0, 1.0)
+        i = xp.interval(nodes, x)
+        m0, m1 = xp.lookup(nodes, i), xp.lookup(nodes, i + 1)
+        p0, p1 = xp.lookup(phi, i), xp.lookup(phi, i + 1)
+        return p0 + xp.clip((x - m0) / (m1 - m0), 0.0, 1.0) * (p1 - p0)
 
     def cosine(self, xp, u):
-        """Exact inversion of the piecewise-quadratic CDF; numpy only (as ``value``).
+        """Cosine μ drawn by exact inversion of the piecewise-quadratic CDF.
 
         In the segment holding the target mass s above its left node μ_i, the pdf
         over μ is a + c·x (a = 2πΦ_i, c its slope, x = μ − μ_i), so s = ax + cx²/2 and
-        x = 2s/(a + √(a² + 2cs)), the root that stays finite as c → 0."""
+        x = 2s/(a + √(a² + 2cs)), the root that stays finite as c → 0 (float64 in either namespace).
+
+        Parameters
+        ----------
+        xp : namespace
+            Array namespace (``skyref.atmosphere.arrays``): ``NUMPY`` or ``drjit_namespace()``.
+        u : array
+            Uniform numbers in [0, 1), an array of ``xp``.
+
+        Returns
+        -------
+        array
+            μ in [−1, 1], a float64 array of ``xp`` of u's shape.
+        """
         nodes, phi, cdf = self._table
-        target = u * cdf[-1]
-        i = np.clip(np.searchsorted(cdf, target, side="right") - 1, 0, len(nodes) - 2)
-        width = nodes[i + 1] - nodes[i]
-        a, c = 2 * np.pi * phi[i], 2 * np.pi * (phi[i + 1] - phi[i]) / width
-        s = target - cdf[i]
-        denominator = a + np.sqrt(np.maximum(a * a + 2 * c * s, 0.0))
-        x = np.divide(2 * s, denominator, out=np.zeros_like(s), where=denominator > 0)
-        return nodes[i] + np.clip(x, 0.0, width)
+        target = xp.wide(u) * float(cdf[-1])
+        i = xp.interval(cdf, target)
+        m0, m1 = xp.lookup(nodes, i), xp.lookup(nodes, i + 1)
+        p0, p1 = xp.lookup(phi, i), xp.lookup(phi, i + 1)
+        width = m1 - m0
+        a, c = 2 * np.pi * p0, 2 * np.pi * (p1 - p0) / width
+        s = target - xp.lookup(cdf, i)
+        denominator = a + xp.sqrt(xp.maximum(a * a + 2 * c * s, 0.0))
+        x = xp.where(denominator > 0, 2 * s / xp.where(denominator > 0, denominator, 1.0), 0.0)
+        return m0 + xp.clip(x, 0.0, width)
 
     @property
     def mean_cosine(self) -> float:
-        """⟨μ⟩ = 2π Σ h(Φ₀(2μ₀+μ₁) + Φ₁(μ₀+2μ₁))/6, exact, summed over the segments
-        [μ₀, μ₁] of width h."""
+        """Mean cosine ⟨μ⟩ of the piecewise-linear Φ, exact.
+
+        ⟨μ⟩ = 2π Σ h(Φ₀(2μ₀+μ₁) + Φ₁(μ₀+2μ₁))/6, summed over the segments [μ₀, μ₁] of width h.
+        """
         mu, phi, _ = self._table
         m0, m1, p0, p1 = mu[:-1], mu[1:], phi[:-1], phi[1:]
         return float(2 * np.pi * np.sum((m1 - m0) * (p0 * (2 * m0 + m1) + p1 * (m0 + 2 * m1)) / 6))
@@ -340,6 +639,23 @@ def _segment_integrals(mu: np.ndarray, phi: np.ndarray) -> np.ndarray:
 
 
 def phase_from_dict(data: dict[str, Any], where: str = "phase") -> PhaseFunction:
-    """Build a phase function from its TOML/JSON table, e.g. ``{"type": "henyey_greenstein", "g": 0.8}``;
-    ``where`` is the table's path in error messages (``errors.typed_from_dict``)."""
+    """Phase function built from its TOML/JSON table, dispatching on ``type`` (``PHASES``).
+
+    Parameters
+    ----------
+    data : dict
+        The table, e.g. ``{"type": "henyey_greenstein", "g": 0.8}``.
+    where : str
+        The table's path in error messages (``errors.typed_from_dict``).
+
+    Returns
+    -------
+    PhaseFunction
+        The phase function.
+
+    Raises
+    ------
+    InputError
+        If the type is unknown or a field is missing, unknown or invalid.
+    """
     return typed_from_dict(data, PHASES, where)

@@ -16,16 +16,41 @@ from skyref.atmosphere.atmosphere import Atmosphere
 from skyref.errors import InputError
 from skyref.files import atomic_output
 
+#: The folder of the shipped presets, one TOML file each.
 PRESET_DIR = Path(__file__).parent / "presets"
 
 
 def preset_names() -> list[str]:
-    """Names of the shipped presets, sorted."""
+    """Names of the shipped presets, sorted.
+
+    Returns
+    -------
+    list of str
+        The file stems of ``PRESET_DIR``'s TOML files.
+    """
     return sorted(p.stem for p in PRESET_DIR.glob("*.toml"))
 
 
 def atmosphere_from_toml(text: str, source: str = "<string>") -> Atmosphere:
-    """Parse an atmosphere from TOML text; ``source`` names it in error messages."""
+    """Atmosphere parsed from TOML text.
+
+    Parameters
+    ----------
+    text : str
+        The TOML document, in ``Atmosphere.to_dict``'s layout.
+    source : str
+        Where the text came from (a preset name or a path), for error messages.
+
+    Returns
+    -------
+    Atmosphere
+        The atmosphere.
+
+    Raises
+    ------
+    InputError
+        If the TOML is malformed or a table, key or value is invalid.
+    """
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as error:
@@ -34,19 +59,55 @@ def atmosphere_from_toml(text: str, source: str = "<string>") -> Atmosphere:
 
 
 def atmosphere_to_toml(atmosphere: Atmosphere) -> str:
-    """The TOML text of an atmosphere; ``atmosphere_from_toml`` reads it back unchanged."""
+    """TOML text of an atmosphere; ``atmosphere_from_toml`` reads it back unchanged.
+
+    Parameters
+    ----------
+    atmosphere : Atmosphere
+        The atmosphere.
+
+    Returns
+    -------
+    str
+        The TOML document.
+    """
     return tomli_w.dumps(atmosphere.to_dict())
 
 
 def save_atmosphere(atmosphere: Atmosphere, path: str | os.PathLike) -> None:
-    """Write an atmosphere as TOML, atomically (temporary file, then rename)."""
+    """Write an atmosphere as TOML, atomically (temporary file, then rename).
+
+    Parameters
+    ----------
+    atmosphere : Atmosphere
+        The atmosphere.
+    path : str or os.PathLike
+        The file to write; replaced if it exists.
+    """
     with atomic_output(path, ".tmp") as temporary:
         temporary.write_text(atmosphere_to_toml(atmosphere))
 
 
 def with_turbidity(atmosphere: Atmosphere, turbidity: float) -> Atmosphere:
-    """The atmosphere with every turbidity-driven aerosol set to ``turbidity``
-    (Preetham 1999's T); an error if it has none."""
+    """Atmosphere with every turbidity-driven aerosol set to a turbidity.
+
+    Parameters
+    ----------
+    atmosphere : Atmosphere
+        The atmosphere.
+    turbidity : float
+        Preetham 1999's turbidity T, dimensionless, ≥ 1.
+
+    Returns
+    -------
+    Atmosphere
+        A copy whose ``TurbidityAerosol`` coefficients have turbidity T; the rest unchanged.
+
+    Raises
+    ------
+    InputError
+        If the atmosphere has no turbidity-driven aerosol, or T < 1.
+    """
     aerosols = [c for c in atmosphere.constituents if isinstance(c.scattering, TurbidityAerosol)]
     if not aerosols:
         raise InputError("turbidity", turbidity,
@@ -58,8 +119,27 @@ def with_turbidity(atmosphere: Atmosphere, turbidity: float) -> Atmosphere:
 
 
 def load_atmosphere(spec: str | os.PathLike, turbidity: float | None = None) -> Atmosphere:
-    """An atmosphere from a preset name (``skyref presets`` lists them) or a TOML file path,
-    optionally with its turbidity changed."""
+    """Atmosphere from a preset name or a TOML file, optionally with its turbidity changed.
+
+    Parameters
+    ----------
+    spec : str or os.PathLike
+        A preset name (``skyref presets`` lists them) or the path of a ``.toml`` file.
+    turbidity : float or None
+        If given, Preetham's turbidity T (dimensionless, ≥ 1) for every turbidity-driven aerosol
+        (``with_turbidity``).
+
+    Returns
+    -------
+    Atmosphere
+        The atmosphere.
+
+    Raises
+    ------
+    InputError
+        If ``spec`` is neither a preset nor an existing ``.toml`` file, the file is invalid, or
+        a turbidity is given for an atmosphere without a turbidity-driven aerosol.
+    """
     spec = str(spec)
     if spec in preset_names():
         path = PRESET_DIR / f"{spec}.toml"

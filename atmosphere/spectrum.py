@@ -1,6 +1,6 @@
 """Spectra and colour: wavelength grids, the solar spectrum, CIE XYZ and Rec.709.
 
-Two radiometric modes (DESIGN.md, "Radiometry and units"):
+Two radiometric modes:
 
 ``rgb``
     Channels R, G, B are radiance at :data:`RGB_WAVELENGTHS` (680, 550,
@@ -48,6 +48,12 @@ The SI candela fixes 683 lm W⁻¹ at 540 THz (555.016 nm in standard air);
 """
 
 CMFS_NAME = "CIE 1931 2 Degree Standard Observer"
+"""colour-science's name of the colour matching functions used (``colour.MSDS_CMFS``)."""
+
+
+#: Slack (nm) in checking that a band width divides 470 nm: a width computed as 470/n, times n, may
+#: miss 470 by rounding (37 × (470/37) = 470.00000000000006).
+DIVIDES_SLACK_NM = 1e-9
 
 
 def wavelength_grid(step_nm: float) -> np.ndarray:
@@ -55,11 +61,26 @@ def wavelength_grid(step_nm: float) -> np.ndarray:
 
     The edges fall on 360, 360 + step, ..., 830, so band sums integrate exactly
     over the CIE range; ``step_nm`` must divide 470 nm.
+
+    Parameters
+    ----------
+    step_nm : float
+        Band width (nm), > 0, dividing 470 nm into at least 2 bands.
+
+    Returns
+    -------
+    numpy.ndarray
+        Band centres (nm), shape (470/step_nm,).
+
+    Raises
+    ------
+    InputError
+        If ``step_nm`` is not positive or does not divide 470 nm into at least 2 bands.
     """
     step = positive("step_nm", step_nm)
     low, high = VISIBLE_RANGE_NM
     count = round((high - low) / step)
-    if count < 2 or not np.isclose(count * step, high - low, rtol=0.0, atol=1e-9):
+    if count < 2 or not np.isclose(count * step, high - low, rtol=0.0, atol=DIVIDES_SLACK_NM):
         raise InputError("step_nm", step_nm, "must divide 470 nm into at least 2 bands")
     return low + step * (np.arange(count) + 0.5)
 
@@ -80,6 +101,21 @@ def band_edges(wavelength_nm: ArrayLike) -> np.ndarray:
 
     Inner edges lie halfway between neighbouring centres; the outer edges lie
     half the neighbouring spacing beyond the first and last centres.
+
+    Parameters
+    ----------
+    wavelength_nm : array_like
+        Band centres (nm), 1-D, at least 2, finite, > 0 and strictly increasing.
+
+    Returns
+    -------
+    numpy.ndarray
+        Edges (nm), shape (n + 1,).
+
+    Raises
+    ------
+    InputError
+        If ``wavelength_nm`` is not such a list of centres.
     """
     centres = _wavelengths(wavelength_nm)
     midpoints = 0.5 * (centres[1:] + centres[:-1])
@@ -89,7 +125,23 @@ def band_edges(wavelength_nm: ArrayLike) -> np.ndarray:
 
 
 def band_widths(wavelength_nm: ArrayLike) -> np.ndarray:
-    """Widths Δλᵢ (nm), shape (n,), of the bands centred on ``wavelength_nm``."""
+    """Widths Δλᵢ (nm), shape (n,), of the bands centred on ``wavelength_nm``.
+
+    Parameters
+    ----------
+    wavelength_nm : array_like
+        Band centres (nm), 1-D, at least 2, finite, > 0 and strictly increasing.
+
+    Returns
+    -------
+    numpy.ndarray
+        Δλᵢ (nm), shape (n,).
+
+    Raises
+    ------
+    InputError
+        If ``wavelength_nm`` is not such a list of centres.
+    """
     return np.diff(band_edges(wavelength_nm))
 
 
@@ -102,6 +154,21 @@ def solar_irradiance(wavelength_nm: ArrayLike) -> np.ndarray:
     integral of the table over the bands. The table spans 280–4000 nm and
     integrates to 1347.9 W m⁻²; the rest of G173's 1366.1 W m⁻² solar constant
     lies outside that span. Bands reaching outside it raise InputError.
+
+    Parameters
+    ----------
+    wavelength_nm : array_like
+        Band centres (nm), 1-D, at least 2, finite, > 0 and strictly increasing.
+
+    Returns
+    -------
+    numpy.ndarray
+        Eᵢ, the band means of E (W m⁻² nm⁻¹), shape (n,).
+
+    Raises
+    ------
+    InputError
+        If ``wavelength_nm`` is not such a list of centres or a band reaches outside 280–4000 nm.
     """
     edges = band_edges(wavelength_nm)
     table_nm, table_e = _g173_extraterrestrial()
@@ -123,6 +190,24 @@ def cie_xyz(spectral_radiance: ArrayLike, wavelength_nm: ArrayLike) -> np.ndarra
     and Z. CMFs: colour-science's 1 nm CIE 1931 2° table, zero outside
     360–830 nm. ``spectral_radiance`` (W m⁻² sr⁻¹ nm⁻¹) has the spectral axis
     last, of the same length as ``wavelength_nm``.
+
+    Parameters
+    ----------
+    spectral_radiance : array_like
+        Band means Lᵢ of L(λ) (W m⁻² sr⁻¹ nm⁻¹), shape (..., n).
+    wavelength_nm : array_like
+        Band centres (nm), 1-D, at least 2, finite, > 0 and strictly increasing.
+
+    Returns
+    -------
+    numpy.ndarray
+        X, Y, Z (W m⁻² sr⁻¹), shape (..., 3).
+
+    Raises
+    ------
+    InputError
+        If ``wavelength_nm`` is not such a list of centres or the last axis of
+        ``spectral_radiance`` does not have n values.
     """
     radiance = np.asarray(spectral_radiance, dtype=float)
     weights = _cmf_band_means(wavelength_nm) * band_widths(wavelength_nm)[:, None]
@@ -140,6 +225,23 @@ def luminance(spectral_radiance: ArrayLike, wavelength_nm: ArrayLike) -> np.ndar
 
     K_m = 683.002 lm W⁻¹ (:data:`K_M`) with the CIE 1931 ȳ = V(λ)
     (CIE 15:2004, eq. 7.1 with k = K_m).
+
+    Parameters
+    ----------
+    spectral_radiance : array_like
+        Band means Lᵢ of L(λ) (W m⁻² sr⁻¹ nm⁻¹), shape (..., n).
+    wavelength_nm : array_like
+        Band centres (nm), 1-D, at least 2, finite, > 0 and strictly increasing.
+
+    Returns
+    -------
+    numpy.ndarray
+        Lv (cd m⁻²), shape (...,).
+
+    Raises
+    ------
+    InputError
+        As :func:`cie_xyz`.
     """
     return K_M * cie_xyz(spectral_radiance, wavelength_nm)[..., 1]
 
@@ -149,6 +251,11 @@ def cie_y_normalisation() -> float:
 
     Dividing our absolute XYZ by this gives Mitsuba ``hdrfilm``'s relative
     XYZ (flat unit spectrum → Y = 1).
+
+    Returns
+    -------
+    float
+        ∫ȳ dλ (nm), the trapezoid rule on the 1 nm CMF table.
     """
     table_nm, table_cmfs = _cmfs_table()
     return float(np.trapezoid(table_cmfs[:, 1], table_nm))
@@ -160,6 +267,21 @@ def xyz_to_rec709(xyz: ArrayLike) -> np.ndarray:
     colour-science's 'ITU-R BT.709' colourspace: its own D65 white, so no
     chromatic adaptation, and no transfer function. Out-of-gamut colours keep
     their negative components. Same unit as ``xyz``.
+
+    Parameters
+    ----------
+    xyz : array_like
+        CIE 1931 X, Y, Z, any unit, shape (..., 3).
+
+    Returns
+    -------
+    numpy.ndarray
+        Linear R, G, B, the unit of ``xyz``, shape (..., 3).
+
+    Raises
+    ------
+    InputError
+        If the last axis does not have length 3.
     """
     import colour  # imported here: colour-science takes a second to import
 
@@ -173,7 +295,23 @@ def xyz_to_rec709(xyz: ArrayLike) -> np.ndarray:
 
 
 def rec709_to_xyz(rgb: ArrayLike) -> np.ndarray:
-    """CIE 1931 XYZ of linear Rec.709 RGB, shape (..., 3); inverse of :func:`xyz_to_rec709`."""
+    """CIE 1931 XYZ of linear Rec.709 RGB, shape (..., 3); inverse of :func:`xyz_to_rec709`.
+
+    Parameters
+    ----------
+    rgb : array_like
+        Linear R, G, B, any unit, shape (..., 3).
+
+    Returns
+    -------
+    numpy.ndarray
+        X, Y, Z, the unit of ``rgb``, shape (..., 3).
+
+    Raises
+    ------
+    InputError
+        If the last axis does not have length 3.
+    """
     import colour
 
     return colour.RGB_to_XYZ(
@@ -189,6 +327,21 @@ def chromaticity_uv(xyz: ArrayLike) -> np.ndarray:
     """CIE 1976 UCS chromaticity (u′, v′), shape (..., 2); NaN where X + 15Y + 3Z = 0.
 
     u′ = 4X / (X + 15Y + 3Z), v′ = 9Y / (X + 15Y + 3Z) (CIE 15:2004, eq. 8.1).
+
+    Parameters
+    ----------
+    xyz : array_like
+        CIE 1931 X, Y, Z, any unit, shape (..., 3).
+
+    Returns
+    -------
+    numpy.ndarray
+        (u′, v′), dimensionless, shape (..., 2).
+
+    Raises
+    ------
+    InputError
+        If the last axis does not have length 3.
     """
     x, y, z = np.moveaxis(_triples("xyz", xyz), -1, 0)
     denominator = x + 15.0 * y + 3.0 * z

@@ -8,6 +8,7 @@ from skyref.atmosphere.spectrum import RGB_WAVELENGTHS
 
 
 def _profile_text(constituent: Constituent) -> str:
+    """Short text of a constituent's density profile (type and its main lengths in km)."""
     d = constituent.density.to_dict()
     if d["type"] == "exponential":
         return f"exp H={d['scale_height'] / 1e3:g} km"
@@ -17,6 +18,7 @@ def _profile_text(constituent: Constituent) -> str:
 
 
 def _phase_text(constituent: Constituent) -> str:
+    """Short text of a constituent's phase function (type and its float parameters), "-" if none."""
     if constituent.phase is None:
         return "-"
     d = constituent.phase.to_dict()
@@ -25,13 +27,27 @@ def _phase_text(constituent: Constituent) -> str:
 
 
 def _micro(values: np.ndarray) -> str:
+    """Coefficients (m⁻¹) as text in units of 1e-6 m⁻¹."""
     return " ".join(f"{v * 1e6:7.3f}" for v in values)
 
 
 def atmosphere_table(atmosphere: Atmosphere) -> str:
-    """Radii, albedo, and per constituent its profile, sea-level βsc and βab at the
+    """Plain-text table of an atmosphere's key numbers.
+
+    Radii, albedo, and per constituent its profile, sea-level βsc and βab at the
     rgb wavelengths (680/550/440 nm, in 1e-6 m⁻¹) and phase; then the vertical
-    optical depth from the ground to the top."""
+    optical depth from the ground to the top.
+
+    Parameters
+    ----------
+    atmosphere : Atmosphere
+        The atmosphere.
+
+    Returns
+    -------
+    str
+        The table, one line per row, joined by newlines.
+    """
     wavelengths = np.array(RGB_WAVELENGTHS)
     lines = [f"{atmosphere.name}: {atmosphere.description}",
              f"  ground radius {atmosphere.ground_radius / 1e3:g} km, top {atmosphere.top_radius / 1e3:g} km, "

@@ -7,9 +7,9 @@ Run from the repository root::
     .venv/bin/python benchmarks/efficiency.py --memory                         # + peak memory, 1024x512 spectral
     .venv/bin/python benchmarks/efficiency.py --hard --modes rgb --width 128 --height 64 --reference-spp 2048
 
-``--hard`` adds the hard skies of issue 14 (``HARD``: thick haze T = 5 and 10 at sun 20°,
+``--hard`` adds the hard skies (``HARD``: thick haze T = 5 and 10 at sun 20°,
 twilight at −4°, Mars at 2°; preset ground albedo, black for the clear ones as below) and renders
-each configuration with ``fast``, with ``fast-density`` (the earlier distance proposal) and with
+each configuration with ``fast``, with ``fast-density`` (the σs·T density distance proposal) and with
 volpathmis, printing fast's efficiency ratio over each; ``--density`` times ``fast-density`` without
 the hard skies.
 
@@ -65,10 +65,16 @@ from skyref.atmosphere.presets import load_atmosphere
 from skyref.scenes.case import Case
 from skyref.scenes.render import DEFAULT_PASS_SPP, compile_kernels, render_case
 
+#: Path depth of every render, the same for both integrators so that they estimate the same truncated sum.
 MAX_DEPTH = 16
+#: Sun elevation (deg) → the efficiency ratio fast/stock the clear sky must reach.
 GOALS = {30.0: 20.0, 5.0: 10.0}
+#: Pixels/channels below this fraction of the channel's 99th percentile are left out of the relative MSE: the
+#: nearly black views of the black ground through a few metres of air.
 REL_FLOOR = 1e-2
+#: Pixels/channels whose reference relative standard error is at least this are left out: too noisy to score.
 MAX_REF_NOISE = 0.2
+#: The peak memory budget of a 1024×512 spectral render (GiB).
 MEMORY_BUDGET_GIB = 4.0
 
 
@@ -81,7 +87,26 @@ TIMED = (("fast", "fast", 1), ("density", "fast-density", 3), ("stock", "volpath
 
 def case_for(mode: str, sun_deg: float, width: int, height: int, preset: str | None = None,
              turbidity: float | None = None) -> Case:
-    """A hard sky of ``HARD`` with its preset's albedo, or (``preset`` None) the clear black-ground one."""
+    """A hard sky of ``HARD`` with its preset's albedo, or (``preset`` None) the clear black-ground one.
+
+    Parameters
+    ----------
+    mode : str
+        "rgb" or "spectral".
+    sun_deg : float
+        Sun elevation (deg).
+    width, height : int
+        The latlong image's size (pixels).
+    preset : str, optional
+        The preset; None: clear earth-bruneton over a black ground.
+    turbidity : float, optional
+        The preset's turbidity.
+
+    Returns
+    -------
+    Case
+        A latlong Case from 2 m.
+    """
     atmosphere = load_atmosphere(preset or "earth-bruneton", turbidity)
     if preset is None:
         atmosphere = atmosphere.with_albedo(0.0)
@@ -90,13 +115,37 @@ def case_for(mode: str, sun_deg: float, width: int, height: int, preset: str | N
 
 
 def relative_mse(x: np.ndarray, ref: np.ndarray, ref_stderr: np.ndarray, mask: np.ndarray) -> float:
-    """Mean over ``mask`` of ((x − ref)/ref)² − (stderr_ref/ref)²: the reference's noise removed."""
+    """Relative MSE, mean over ``mask`` of ((x − ref)/ref)² − (stderr_ref/ref)²: the reference's noise removed.
+
+    Parameters
+    ----------
+    x, ref, ref_stderr : numpy.ndarray
+        The timed render, the reference and its standard error, (H, W, 3), same units.
+    mask : numpy.ndarray
+        (H, W, 3) bool, the pixels/channels scored (``significant``).
+
+    Returns
+    -------
+    float
+        Dimensionless.
+    """
     r = ref[mask]
     return float(np.mean(((x[mask] - r) / r) ** 2 - (ref_stderr[mask] / r) ** 2))
 
 
 def significant(ref: np.ndarray, ref_stderr: np.ndarray) -> np.ndarray:
-    """Pixels/channels with non-negligible radiance and a reference precise enough to score against."""
+    """Pixels/channels with non-negligible radiance and a reference precise enough to score against.
+
+    Parameters
+    ----------
+    ref, ref_stderr : numpy.ndarray
+        The reference and its standard error, (H, W, 3).
+
+    Returns
+    -------
+    numpy.ndarray
+        (H, W, 3) bool: ref > REL_FLOOR × the channel's 99th percentile and stderr < MAX_REF_NOISE × ref.
+    """
     peak = np.percentile(ref.reshape(-1, ref.shape[-1]), 99, axis=0)
     with np.errstate(divide="ignore", invalid="ignore"):
         return (ref > REL_FLOOR * peak) & (ref_stderr < MAX_REF_NOISE * ref)
@@ -104,6 +153,26 @@ def significant(ref: np.ndarray, ref_stderr: np.ndarray) -> np.ndarray:
 
 def configuration(mode: str, sun: float, args: argparse.Namespace, preset: str | None = None,
                   turbidity: float | None = None) -> dict:
+    """One configuration measured: the reference, then each timed integrator (module docstring).
+
+    Parameters
+    ----------
+    mode : str
+        "rgb" or "spectral".
+    sun : float
+        Sun elevation (deg).
+    args : argparse.Namespace
+        The command line (sizes, spp, pass size, ``density``).
+    preset, turbidity
+        As for ``case_for``.
+
+    Returns
+    -------
+    dict
+        The reference's seconds, mask fraction and noise, per integrator its spp, seconds, samples per
+        second, relative MSE, ``self`` and efficiency (1/s), and the ratio fast/stock (and over
+        fast-density).
+    """
     case = case_for(mode, sun, args.width, args.height, preset, turbidity)
     pixels = args.width * args.height
     start = time.perf_counter()
@@ -129,7 +198,17 @@ def configuration(mode: str, sun: float, args: argparse.Namespace, preset: str |
 
 
 def memory_child(integrator: str, spp: int, pass_spp: int) -> None:
-    """Render a 1024×512 spectral Case; print seconds and this process's peak RSS."""
+    """Render a 1024×512 spectral Case; print seconds and this process's peak RSS (GiB).
+
+    Parameters
+    ----------
+    integrator : str
+        "fast" or "volpathmis".
+    spp : int
+        Samples per pixel.
+    pass_spp : int
+        Samples per pixel of a pass.
+    """
     case = case_for("spectral", 30.0, 1024, 512)
     rendered = render_case(case, spp, integrator, MAX_DEPTH, seed=7, pass_spp=pass_spp)
     peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 2 ** 20  # KiB on Linux -> GiB
@@ -137,6 +216,18 @@ def memory_child(integrator: str, spp: int, pass_spp: int) -> None:
 
 
 def memory(args: argparse.Namespace) -> bool:
+    """Print each integrator's peak memory, measured in a child process of its own.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The command line (``memory_spp``, ``memory_pass_spp``).
+
+    Returns
+    -------
+    bool
+        Whether every integrator stayed within :data:`MEMORY_BUDGET_GIB`.
+    """
     print(f"\npeak memory (ru_maxrss of a child process): 1024x512 latlong spectral, sun 30 deg, "
           f"{args.memory_spp} spp in passes of <= {args.memory_pass_spp}; budget {MEMORY_BUDGET_GIB:g} GiB")
     ok = True
@@ -156,6 +247,18 @@ def memory(args: argparse.Namespace) -> bool:
 
 
 def main(argv: list[str] | None = None) -> int:
+    """Run the benchmark (module docstring).
+
+    Parameters
+    ----------
+    argv : list of str, optional
+        The arguments (default: the command line's).
+
+    Returns
+    -------
+    int
+        The exit status: 1 with ``--strict`` if a goal or the memory budget is missed, else 0.
+    """
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--width", type=int, default=256)
     parser.add_argument("--height", type=int, default=128)

@@ -1,4 +1,4 @@
-"""Noise floors of the hard skies (issue 14): haze, twilight and Mars against the clear day.
+"""Noise floors of the hard skies: haze, twilight and Mars against the clear day.
 
 Run from the repository root::
 
@@ -8,9 +8,10 @@ Run from the repository root::
 Every Case is a 64×32 latlong sky (``--width``, ``--height``), the preset's ground albedo,
 ``--spp`` 1024 in passes of 64, seed 7, on one Dr.Jit thread, and one aerial Case (``AERIAL``:
 the ground and scene shapes) in a perspective camera of that size. Per Case it prints the noise
-floor √Σstderr²/√ΣL² over the sky pixels (elevation ≥ 0; every pixel of the aerial view), every channel, the
-median per-pixel relative standard error per channel, the worst pixel's, and the render's seconds with their
-ratio to the clear earth-bruneton render of the same run (the issue's goal: ≤ 3×).
+floor √Σstderr²/√ΣL² over the sky pixels (elevation ≥ 0; every pixel of the aerial view), every channel
+(``validate.metrics.rrmse_noise_floor``, the rrmse metric's own floor), the median per-pixel relative standard
+error per channel, the worst pixel's, and the render's seconds with their ratio to the clear earth-bruneton
+render of the same run (the goal: ≤ 3×).
 """
 
 import argparse
@@ -25,8 +26,9 @@ from skyref.scenes.projection import pixel_directions
 from skyref.scenes.render import compile_kernels, render_case
 from skyref.scenes.suite import aerial_suite_case
 from skyref.validate.masks import elevation
+from skyref.validate.metrics import rrmse_noise_floor
 
-#: (label, preset, turbidity, sun elevation (deg), the issue's noise-floor goal or None); "aerial" is
+#: (label, preset, turbidity, sun elevation (deg), the noise-floor goal or None); "aerial" is
 #: the suite's aerial representative (``AERIAL``) in a camera of ``--width``×``--height``.
 CASES = [
     ("earth-bruneton (clear)", "earth-bruneton", None, 20.0, None),
@@ -42,8 +44,22 @@ AERIAL = ("terrain", "earth-bruneton", None, 15.0, "left", 2e3)
 
 
 def hard_case(index: int, width: int, height: int, mode: str) -> tuple[Case, np.ndarray]:
-    """CASES[index] as a Case and the mask of its scored pixels (a sky's elevation ≥ 0; every pixel
-    of the aerial view)."""
+    """CASES[index] as a Case and the mask of its scored pixels.
+
+    Parameters
+    ----------
+    index : int
+        Index in :data:`CASES`.
+    width, height : int
+        The image's size (pixels).
+    mode : str
+        "rgb" or "spectral".
+
+    Returns
+    -------
+    tuple of (Case, numpy.ndarray)
+        The Case and its (H, W) bool mask: a sky's elevation ≥ 0; every pixel of the aerial view.
+    """
     _, preset, turbidity, sun, _ = CASES[index]
     if preset == "aerial":
         case = aerial_suite_case(*AERIAL, mode, (width, height), 0).case
@@ -54,15 +70,40 @@ def hard_case(index: int, width: int, height: int, mode: str) -> tuple[Case, np.
 
 
 def sky_statistics(radiance: np.ndarray, stderr: np.ndarray, sky: np.ndarray) -> dict:
-    """Noise floor, median relative stderr per channel and the worst pixel's, over ``sky``."""
+    """Noise floor, median relative stderr per channel and the worst pixel's, over ``sky``.
+
+    Parameters
+    ----------
+    radiance, stderr : numpy.ndarray
+        The render and its standard error, (H, W, 3).
+    sky : numpy.ndarray
+        (H, W) bool, the scored pixels.
+
+    Returns
+    -------
+    dict
+        {"floor": ``validate.metrics.rrmse_noise_floor``, "median": (3,), "worst"}, dimensionless.
+    """
     L, s = radiance[sky], stderr[sky]
     with np.errstate(divide="ignore", invalid="ignore"):
         rel = np.where(L > 0, s / L, np.nan)
-    return {"floor": float(np.sqrt(np.sum(s ** 2)) / np.sqrt(np.sum(L ** 2))),
+    return {"floor": rrmse_noise_floor(radiance, stderr, sky),
             "median": np.nanmedian(rel, axis=0), "worst": float(np.nanmax(rel))}
 
 
 def main(argv: list[str] | None = None) -> int:
+    """Run the benchmark (module docstring).
+
+    Parameters
+    ----------
+    argv : list of str, optional
+        The arguments (default: the command line's).
+
+    Returns
+    -------
+    int
+        The exit status: 1 if a Case misses its goal, else 0.
+    """
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--width", type=int, default=64)
     parser.add_argument("--height", type=int, default=32)

@@ -1,8 +1,8 @@
-"""What the standard suite costs (issue 14, item 7): time per class of Case to the suite's precision.
+"""What the standard suite costs: time per class of Case to the suite's precision.
 
 Run from the repository root::
 
-    .venv/bin/python benchmarks/suite_cost.py                          # 10 pilots, 256 spp, ~10+ minutes on 2 cores
+    .venv/bin/python benchmarks/suite_cost.py                          # 10 pilots, 256 spp
     .venv/bin/python benchmarks/suite_cost.py --workers 8 32 128 --cores 2
     .venv/bin/python benchmarks/suite_cost.py --quick --classes mars   # smoke test: 64-spp rgb pilots
 
@@ -14,8 +14,8 @@ spectral mode. Each (class, mode) is measured on one representative Case of the 
 (``REPRESENTATIVES``): clear earth-bruneton and haze earth-preetham T = 5 at sun 20°, twilight
 earth-bruneton at −4°, Mars at 2°, all from 2 m in the suite's 128×64 latlong; aerial the terrain
 from 2 km, sun 15° to the left, earth-bruneton, in its suite camera (128×64 perspective). Haze at
-T = 10 is about 3.4× dearer than its T = 5 representative (README, "Hard skies": noise floor 0.0265
-against 0.0143 at equal samples), so the haze rows are a lower bound.
+T = 10 has a higher noise floor than its T = 5 representative at equal samples (``benchmarks/hard_skies.py``),
+so the haze rows are a lower bound.
 
 A pilot per representative: the ``fast`` integrator's kernels compiled first with a throw-away
 pass of the pilot's pass size (``scenes.render.compile_kernels``; for an aerial Case with the
@@ -27,7 +27,7 @@ record's seconds (scene build and passes). The columns:
 - ``pilot s``: the pilot's seconds at ``--spp`` (default 256).
 - ``floor``: the pilot's noise floor √Σstderr²/√ΣL² over the pixels a reference is scored on
   (``validate.masks``: ``sky``, elevation ≥ 0, for a sky Case; ``all``, every view pixel, for an
-  aerial one), every channel (as ``benchmarks/hard_skies.py``).
+  aerial one), every channel (``validate.metrics.rrmse_noise_floor``, as ``benchmarks/hard_skies.py``).
 - ``spp``: the samples per pixel to reach the suite's precision, the noise floor of the clear rgb
   representative at the suite's own budget (``SuiteCase.spp``, 256): the floor falls as 1/√spp, so
   spp = pilot spp × (floor/target)², rounded up to the passes the renderer runs
@@ -59,8 +59,11 @@ from skyref.scenes.projection import pixel_directions
 from skyref.scenes.render import MIN_PASSES, compile_kernels, pass_plan, render_case
 from skyref.scenes.suite import SuiteCase, aerial_case_id, atmosphere_name, case_id, standard_suite
 from skyref.validate.masks import masks
+from skyref.validate.metrics import rrmse_noise_floor
 
+#: The classes of Case (module docstring).
 CLASSES = ("clear", "haze", "twilight", "mars", "aerial")
+#: The render modes measured.
 MODES = ("rgb", "spectral")
 #: The sky presets (``suite.atmosphere_name``) of the ``haze`` class.
 HAZE = {atmosphere_name("earth-preetham", t) for t in (5.0, 10.0)}
@@ -72,11 +75,23 @@ REPRESENTATIVES = {
     "mars": lambda mode: case_id("mars", None, 2.0, 2.0, "latlong", mode),
     "aerial": lambda mode: aerial_case_id("terrain", "earth-bruneton", None, 15.0, "left", 2e3, mode),
 }
+#: The pilots' random seed.
 SEED = 7
 
 
 def case_class(suite_case: SuiteCase) -> str:
-    """The class of a suite Case (module docstring)."""
+    """The class of a suite Case (module docstring).
+
+    Parameters
+    ----------
+    suite_case : SuiteCase
+        The Case.
+
+    Returns
+    -------
+    str
+        One of :data:`CLASSES`.
+    """
     case = suite_case.case
     if case.scene is not None:
         return "aerial"
@@ -88,35 +103,83 @@ def case_class(suite_case: SuiteCase) -> str:
 
 
 def pixels(case: Case) -> int:
+    """The pixel count of ``case``'s camera."""
     return case.camera["width"] * case.camera["height"]
 
 
 def scored_pixels(case: Case) -> np.ndarray:
-    """(H, W) the pixels a reference of ``case`` is scored on (``validate.masks``: sky, or all for aerial)."""
+    """The pixels a reference of ``case`` is scored on (``validate.masks``: sky, or all for aerial).
+
+    Parameters
+    ----------
+    case : Case
+        The Case.
+
+    Returns
+    -------
+    numpy.ndarray
+        (H, W) bool.
+    """
     directions, valid = pixel_directions(case.camera)
     return masks(directions, case.sun_direction, valid)["sky" if case.scene is None else "all"]
 
 
-def noise_floor(radiance: np.ndarray, stderr: np.ndarray, mask: np.ndarray) -> float:
-    """√Σstderr²/√ΣL² over ``mask``, every channel."""
-    return float(np.sqrt(np.sum(stderr[mask] ** 2)) / np.sqrt(np.sum(radiance[mask] ** 2)))
-
-
 def pilot(case: Case, spp: int) -> tuple[float, float]:
-    """(seconds, noise floor) of a ``spp`` render of ``case`` after its kernels are compiled."""
+    """Seconds and noise floor of a ``spp`` render of ``case`` after its kernels are compiled.
+
+    Parameters
+    ----------
+    case : Case
+        The representative Case.
+    spp : int
+        Samples per pixel.
+
+    Returns
+    -------
+    tuple of (float, float)
+        (seconds, ``validate.metrics.rrmse_noise_floor`` over ``scored_pixels``).
+    """
     aovs = case.scene is not None  # the suite renders aerial references with the AOVs
     compile_kernels(case, "fast", pass_spp=pass_plan(spp)[0], aovs=aovs)
     rendered = render_case(case, spp, "fast", seed=SEED, aovs=aovs)
-    return rendered.record["seconds"], noise_floor(rendered.radiance, rendered.stderr, scored_pixels(case))
+    return rendered.record["seconds"], rrmse_noise_floor(rendered.radiance, rendered.stderr, scored_pixels(case))
 
 
 def spp_to_target(pilot_spp: int, floor: float, target: float) -> int:
-    """The spp, rounded up to the renderer's passes, at which a ``pilot_spp`` floor falls to ``target``."""
+    """The spp, rounded up to the renderer's passes, at which a ``pilot_spp`` floor falls to ``target``.
+
+    Parameters
+    ----------
+    pilot_spp : int
+        The pilot's samples per pixel.
+    floor : float
+        The pilot's noise floor.
+    target : float
+        The floor to reach.
+
+    Returns
+    -------
+    int
+        pilot spp × (floor/target)², at least MIN_PASSES, in whole passes (``pass_plan``).
+    """
     return sum(pass_plan(max(MIN_PASSES, math.ceil(pilot_spp * (floor / target) ** 2))))
 
 
 def schedule_hours(seconds: list[float], slots: int) -> float:
-    """Hours until ``slots`` one-thread workers finish ``seconds``, each job to the least loaded, longest first."""
+    """Hours until ``slots`` one-thread workers finish ``seconds``, each job to the least loaded, longest first.
+
+    Parameters
+    ----------
+    seconds : list of float
+        The jobs' seconds.
+    slots : int
+        The workers.
+
+    Returns
+    -------
+    float
+        Hours.
+    """
     loads = [0.0] * slots
     for s in sorted(seconds, reverse=True):
         heapq.heappush(loads, heapq.heappop(loads) + s)
@@ -124,6 +187,18 @@ def schedule_hours(seconds: list[float], slots: int) -> float:
 
 
 def main(argv: list[str] | None = None) -> int:
+    """Run the benchmark (module docstring).
+
+    Parameters
+    ----------
+    argv : list of str, optional
+        The arguments (default: the command line's).
+
+    Returns
+    -------
+    int
+        The exit status, 0.
+    """
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--spp", type=int, default=None, help="pilot samples per pixel (default 256; quick 64)")
     parser.add_argument("--classes", nargs="+", default=list(CLASSES), choices=CLASSES,

@@ -2,7 +2,7 @@
 
 Run from the repository root, one figure at a time or all of them::
 
-    .venv/bin/python docs/figures.py                  # every figure (≈ 11 min on 2 cores)
+    .venv/bin/python docs/figures.py                  # every figure
     .venv/bin/python docs/figures.py models_sun45     # one figure (names below)
     .venv/bin/python docs/figures.py --spp 16 --out /tmp/figs   # a quick, noisy look
 
@@ -30,7 +30,7 @@ Figures:
   dark, clipped at ±100 %; beside the reference, its relative standard error. A model
   that does not cover the Case shows its ``NotCovered`` reason instead.
 
-- ``terrain``: the aerial reference of the done-when command of the aerial issue, ``skyref
+- ``terrain``: the aerial reference of the command ``skyref
   render aerial --scene terrain --atmosphere earth-bruneton --sun-elevation 15`` (its default
   view: 160×80 perspective from 2 km, 2048 spp, sun 90° to the left of the view), with its
   AOVs, next to the aerial models composited the way an engine does with a G-buffer
@@ -42,10 +42,8 @@ Figures:
 
 References are cached as EXRs in ``--cache`` (default ``build/figures``, ignored by
 git) and reused when their Case and samples match; ``--fresh`` renders them again.
-Render times measured on a busy 2-core machine (load ≈ 5): ``sky_sunset`` 216 s (512 spp),
-``sky_noon`` 176 s (1024 spp), ``models_sun05`` 160 s (512 spp), ``models_sun45`` 103 s
-(1024 spp); the models and the plot take a few seconds more. The references' noise is in
-the figures: rrmse noise floor 11.5 % (sun 5°) and 7.4 % (sun 45°).
+Rendering the references takes nearly all the time; the models and the plot take seconds.
+The references' noise is in the figures: each comparison's title gives its rrmse noise floor.
 """
 
 import argparse
@@ -58,11 +56,11 @@ from types import SimpleNamespace
 
 import numpy as np
 
-from skyref.atmosphere.models import get_model
+from skyref.validate.registry import get_model
 from skyref.atmosphere.models.base import NotCovered
 from skyref.atmosphere.presets import load_atmosphere
 from skyref.scenes.case import Case
-from skyref.scenes.preview import auto_exposure, luminance, tone_mapped, write_preview
+from skyref.scenes.preview import auto_exposure, rgb_luminance, tone_mapped, write_preview
 from skyref.scenes.projection import pixel_directions
 from skyref.scenes.render import render_case, write_rendered
 from skyref.validate.evaluate import model_image
@@ -71,33 +69,69 @@ from skyref.validate.metrics import score
 ROOT = Path(__file__).resolve().parent.parent
 IMAGES = ROOT / "docs" / "images"
 
+#: Sun azimuth (°) of the sky and model figures: 180° puts the sun in the middle of a latlong image.
 SUN_AZIMUTH_DEG = 180.0
+#: The integrator of every reference: the fast one, which also writes the AOVs the terrain figure needs.
 INTEGRATOR = "fast"
 
 #: name → (sun elevation °, samples per pixel) of the two sky references.
 SKIES = {"sky_sunset": (2.0, 512), "sky_noon": (60.0, 1024)}
+#: The atmosphere preset of the sky references.
 SKY_ATMOSPHERE = "earth-bruneton"
+#: The sky references' camera: a 256×128 latlong of the full sphere (the ground is the lower half).
 SKY_CAMERA = {"projection": "latlong", "width": 256, "height": 128}
 
 #: name → (sun elevation °, samples per pixel) of the model comparisons.
 COMPARISONS = {"models_sun05": (5.0, 512), "models_sun45": (45.0, 1024)}
+#: The atmosphere preset and turbidity of the model comparisons: turbidity 3 lies inside every model's
+#: range, Preetham 1999 included.
 COMPARISON_ATMOSPHERE, COMPARISON_TURBIDITY = "earth-preetham", 3.0
-STRIP = (128, 32)  # the upper half of a 128×64 latlong
+#: (width, height) of the compared directions: the upper half of a 128×64 latlong.
+STRIP = (128, 32)
+#: The sky models of the comparisons, in row order.
 MODELS = ("fog-best-fit", "hoffman-preetham-2002", "preetham-1999", "hosek-wilkie-2012", "nishita-1993", "oneil-2005",
           "bruneton-2017", "hillaire-2020")
+#: The signed relative luminance error (±100 %) at which the error maps' colour scale clips: a model
+#: twice too bright or black reads as saturated, and the scale stays the same in every figure.
 ERROR_RANGE = 1.0
 
 #: The terrain figure: sun elevation (°), samples per pixel, and the aerial models beside it.
 TERRAIN = {"terrain": (15.0, 2048)}
+#: The atmosphere preset of the terrain reference.
 TERRAIN_ATMOSPHERE = "earth-bruneton"
+#: The aerial models of the terrain figure, in row order.
 TERRAIN_MODELS = ("fog-exp", "fog-best-fit", "hoffman-preetham-2002", "nishita-1993", "bruneton-2017", "hillaire-2020")
 
+#: Every figure's name, in the order ``main`` makes them by default.
 FIGURES = tuple(SKIES) + tuple(COMPARISONS) + tuple(TERRAIN)
 
 
 def reference_file(name: str, case: Case, spp: int, cache: Path, fresh: bool, aovs: bool = False) -> Path:
-    """The EXR of the rendered reference of ``case`` (with the fast integrator's AOVs if ``aovs``), from
-    the cache if it matches."""
+    """The EXR of the rendered reference of ``case``, from the cache if it matches.
+
+    A cached EXR matches when its Case, samples per pixel and integrator are ``case``, ``spp`` and
+    ``INTEGRATOR``; otherwise the reference is rendered and written to the cache.
+
+    Parameters
+    ----------
+    name : str
+        The figure's name, the cached file's stem.
+    case : Case
+        The Case to render.
+    spp : int
+        Samples per pixel, ≥ 1.
+    cache : Path
+        The cache folder (created if missing).
+    fresh : bool
+        Render again even if the cache matches.
+    aovs : bool, optional
+        Render the fast integrator's AOVs too.
+
+    Returns
+    -------
+    Path
+        The reference EXR, ``cache / f"{name}.exr"``.
+    """
     from skyref.scenes.reference import read_reference
 
     path = cache / f"{name}.exr"
@@ -116,7 +150,19 @@ def reference_file(name: str, case: Case, spp: int, cache: Path, fresh: bool, ao
 
 
 def reference(name: str, case: Case, spp: int, cache: Path, fresh: bool) -> SimpleNamespace:
-    """The rendered reference of ``case`` (radiance, stderr, record), from the cache if it matches."""
+    """The rendered reference of ``case`` (radiance, stderr, record), from the cache if it matches.
+
+    Parameters
+    ----------
+    name, case, spp, cache, fresh
+        As for :func:`reference_file`.
+
+    Returns
+    -------
+    types.SimpleNamespace
+        ``radiance`` in the mode's units (``scenes.case.UNITS``) and its standard error ``stderr``,
+        float64, shape (H, W, 3); ``record``, the EXR's render record (dict).
+    """
     from skyref.scenes.reference import read_reference
 
     cached = read_reference(reference_file(name, case, spp, cache, fresh))
@@ -125,6 +171,24 @@ def reference(name: str, case: Case, spp: int, cache: Path, fresh: bool) -> Simp
 
 
 def sky_figure(name: str, spp: int, out: Path, cache: Path, fresh: bool) -> Path:
+    """The PNG of the sky reference ``name``, tone-mapped like the preview beside a rendered EXR.
+
+    Parameters
+    ----------
+    name : str
+        A key of ``SKIES``.
+    spp : int
+        Samples per pixel, ≥ 1.
+    out : Path
+        The output folder.
+    cache, fresh
+        As for :func:`reference_file`.
+
+    Returns
+    -------
+    Path
+        The PNG written, ``out / f"{name}.png"``.
+    """
     elevation, _ = SKIES[name]
     case = Case(load_atmosphere(SKY_ATMOSPHERE), math.radians(elevation), math.radians(SUN_AZIMUTH_DEG),
                 camera=dict(SKY_CAMERA))
@@ -136,13 +200,33 @@ def sky_figure(name: str, spp: int, out: Path, cache: Path, fresh: bool) -> Path
 
 
 def strip_directions() -> np.ndarray:
-    """(32, 128, 3) pixel-centre directions of the upper half of a 128×64 latlong."""
+    """Pixel-centre directions of the upper half of a 128×64 latlong.
+
+    Returns
+    -------
+    numpy.ndarray
+        Unit vectors, shape (32, 128, 3).
+    """
     width, height = STRIP
     directions, _ = pixel_directions({"projection": "latlong", "width": width, "height": 2 * height})
     return directions[:height]
 
 
 def comparison_case(elevation_deg: float, directions: np.ndarray) -> Case:
+    """The Case of a model comparison: the ``directions`` camera over the comparison atmosphere.
+
+    Parameters
+    ----------
+    elevation_deg : float
+        Sun elevation above the horizon (°).
+    directions : numpy.ndarray
+        Unit view directions, shape (..., 3); flattened into a one-row image.
+
+    Returns
+    -------
+    Case
+        ``COMPARISON_ATMOSPHERE`` at ``COMPARISON_TURBIDITY``, the sun at ``SUN_AZIMUTH_DEG``.
+    """
     flat = directions.reshape(-1, 3)
     camera = {"projection": "directions", "directions": flat.tolist(), "width": len(flat), "height": 1}
     return Case(load_atmosphere(COMPARISON_ATMOSPHERE, COMPARISON_TURBIDITY), math.radians(elevation_deg),
@@ -150,12 +234,44 @@ def comparison_case(elevation_deg: float, directions: np.ndarray) -> Case:
 
 
 def relative_error(image: np.ndarray, ref: np.ndarray) -> np.ndarray:
-    y_ref = luminance(ref)
+    """Signed relative luminance error, (Y_model − Y_ref)/Y_ref.
+
+    Parameters
+    ----------
+    image : numpy.ndarray
+        The model's linear RGB, shape (H, W, 3).
+    ref : numpy.ndarray
+        The reference's linear RGB, in the same units, shape (H, W, 3).
+
+    Returns
+    -------
+    numpy.ndarray
+        The error, dimensionless, shape (H, W); NaN where Y_ref ≤ 0.
+    """
+    y_ref = rgb_luminance(ref)
     with np.errstate(divide="ignore", invalid="ignore"):
-        return np.where(y_ref > 0, (luminance(image) - y_ref) / y_ref, np.nan)
+        return np.where(y_ref > 0, (rgb_luminance(image) - y_ref) / y_ref, np.nan)
 
 
 def comparison_figure(name: str, spp: int, out: Path, cache: Path, fresh: bool) -> Path:
+    """The PNG of the model comparison ``name``: the reference and every model of ``MODELS``.
+
+    Parameters
+    ----------
+    name : str
+        A key of ``COMPARISONS``.
+    spp : int
+        Samples per pixel of the reference, ≥ 1.
+    out : Path
+        The output folder.
+    cache, fresh
+        As for :func:`reference_file`.
+
+    Returns
+    -------
+    Path
+        The PNG written, ``out / f"{name}.png"``.
+    """
     elevation, _ = COMPARISONS[name]
     directions = strip_directions()
     shape = directions.shape
@@ -189,10 +305,35 @@ def comparison_figure(name: str, spp: int, out: Path, cache: Path, fresh: bool) 
 
 def rows_figure(path: Path, rows: list, radiance: np.ndarray, stderr: np.ndarray, reference_title: str, title: str,
                 extent: tuple[float, float, float, float] | None = None) -> Path:
-    """A figure of one row per entry of ``rows`` (label, content): the reference (content None) and
-    its relative standard error, a model's image (content (image, metrics)) and its signed relative
-    luminance error, or a model's ``NotCovered`` reason (content str); one exposure for every image.
-    ``extent`` (azimuth 0–360°, elevation 0–90°) labels latlong axes; None shows the images as they are."""
+    """A figure of one row per entry of ``rows``, one exposure for every image.
+
+    Each row is the reference and its relative standard error, a model's image and its signed
+    relative luminance error, or a model's ``NotCovered`` reason.
+
+    Parameters
+    ----------
+    path : Path
+        The PNG to write.
+    rows : list of (str, content)
+        (label, content): content None for the reference, (image, metrics) for a model's image
+        (linear RGB of shape (H, W, 3) and its ``validate.metrics`` scores), or a str, the model's
+        ``NotCovered`` reason.
+    radiance : numpy.ndarray
+        The reference's radiance, shape (H, W, 3); its ``preview.auto_exposure`` sets the exposure.
+    stderr : numpy.ndarray
+        Its standard error, same units and shape.
+    reference_title : str
+        The reference image's title.
+    title : str
+        The figure's title.
+    extent : tuple of float, optional
+        (azimuth 0–360°, elevation 0–90°) labels latlong axes; None shows the images as they are.
+
+    Returns
+    -------
+    Path
+        ``path``.
+    """
     import matplotlib
 
     matplotlib.use("Agg")
@@ -222,7 +363,7 @@ def rows_figure(path: Path, rows: list, radiance: np.ndarray, stderr: np.ndarray
             left.imshow(tone_mapped(radiance, exposure), extent=extent, aspect=aspect, interpolation="nearest")
             left.set_title(reference_title, fontsize=9, loc="left")
             with np.errstate(divide="ignore", invalid="ignore"):
-                noise = luminance(stderr) / luminance(radiance)
+                noise = rgb_luminance(stderr) / rgb_luminance(radiance)
             errors = right.imshow(noise, extent=extent, aspect=aspect, cmap="RdBu_r", vmin=-ERROR_RANGE,
                                   vmax=ERROR_RANGE, interpolation="nearest")
             right.set_title(f"reference noise: relative standard error (median {np.nanmedian(noise):.0%})",
@@ -261,8 +402,20 @@ def rows_figure(path: Path, rows: list, radiance: np.ndarray, stderr: np.ndarray
 
 
 def terrain_case(elevation_deg: float) -> Case:
-    """The Case of ``skyref render aerial --scene terrain --atmosphere earth-bruneton --sun-elevation E``:
-    the scene's default view (``scenes.aerial.DEFAULT_VIEWS``), sun at azimuth 0."""
+    """The Case of ``skyref render aerial --scene terrain --atmosphere earth-bruneton --sun-elevation E``.
+
+    It is the scene's default view (``scenes.aerial.DEFAULT_VIEWS``), sun at azimuth 0.
+
+    Parameters
+    ----------
+    elevation_deg : float
+        Sun elevation E above the horizon (°).
+
+    Returns
+    -------
+    Case
+        The terrain Case.
+    """
     from skyref.scenes.aerial import DEFAULT_VIEWS
 
     view = DEFAULT_VIEWS["terrain"]
@@ -273,6 +426,27 @@ def terrain_case(elevation_deg: float) -> Case:
 
 
 def terrain_figure(name: str, spp: int, out: Path, cache: Path, fresh: bool) -> Path:
+    """The PNG of the terrain figure: the aerial reference and the models of ``TERRAIN_MODELS``.
+
+    The models are composited on the reference's G-buffer (``validate.aerial``) and scored over the
+    terrain pixels.
+
+    Parameters
+    ----------
+    name : str
+        A key of ``TERRAIN``.
+    spp : int
+        Samples per pixel of the reference, ≥ 1.
+    out : Path
+        The output folder.
+    cache, fresh
+        As for :func:`reference_file`.
+
+    Returns
+    -------
+    Path
+        The PNG written, ``out / f"{name}.png"``.
+    """
     from skyref.scenes.reference import read_reference
     from skyref.validate.aerial import aerial_case, aerial_model_result, scored, surface_pixels
 
@@ -304,6 +478,18 @@ def terrain_figure(name: str, spp: int, out: Path, cache: Path, fresh: bool) -> 
 
 
 def main(argv: list[str] | None = None) -> int:
+    """Make the figures named on the command line (all by default).
+
+    Parameters
+    ----------
+    argv : list of str, optional
+        The arguments; None reads ``sys.argv``.
+
+    Returns
+    -------
+    int
+        The exit status, 0 (an unknown figure name exits with argparse's status 2 instead).
+    """
     parser = argparse.ArgumentParser(description="Make the README figures in docs/images/.")
     parser.add_argument("figures", nargs="*", metavar="FIGURE",
                         help=f"figures to make (default all: {', '.join(FIGURES)})")

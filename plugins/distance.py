@@ -32,39 +32,108 @@ from skyref.plugins.phase import channel_of
 TINY_RATE = 1e-6
 #: |k| beyond this is clipped (e^k stays finite in float64).
 MAX_RATE = 600.0
+#: Floor of the arguments of float64 logarithms: keeps the log finite (≈ −690.8) where its argument
+#: rounds to 0, far below any value that matters, and above float64's smallest normal number (2.2e-308).
+LOG_FLOOR = 1e-300
 
 
 def _safe(k):
+    """(|k| < ``TINY_RATE``, k with those lanes replaced by 1): a divisor that is never 0."""
     small = dr.abs(k) < TINY_RATE
     return small, dr.select(small, 1.0, k)
 
 
 def exponential_mean(k):
-    """(e^k − 1)/k = ∫_0^1 e^{k s} ds (1 + k/2 where |k| is tiny)."""
+    """Mean of e^{k s} over s ∈ [0, 1]: (e^k − 1)/k = ∫_0^1 e^{k s} ds (1 + k/2 where |k| is tiny).
+
+    Parameters
+    ----------
+    k : mi.Float64
+        Rate, dimensionless (per unit fraction of a piece).
+
+    Returns
+    -------
+    mi.Float64
+        (e^k − 1)/k, dimensionless, > 0.
+    """
     small, safe = _safe(k)
     return dr.select(small, 1.0 + 0.5 * k, (dr.exp(safe) - 1.0) / safe)
 
 
 def exponential_density(k, f):
-    """d/df of ``exponential_share``: k e^{k f}/(e^k − 1)."""
+    """Density of the fraction f on [0, 1]: d/df of ``exponential_share``, k e^{k f}/(e^k − 1).
+
+    Parameters
+    ----------
+    k : mi.Float64
+        Rate, dimensionless.
+    f : mi.Float64
+        Fraction of the piece, in [0, 1].
+
+    Returns
+    -------
+    mi.Float64
+        The density per unit fraction, dimensionless.
+    """
     return dr.exp(k * f) / exponential_mean(k)
 
 
 def exponential_share(k, f):
-    """(e^{k f} − 1)/(e^k − 1): the share of ∫_0^1 e^{k s} ds below f ∈ [0, 1]."""
+    """Share of ∫_0^1 e^{k s} ds below f: (e^{k f} − 1)/(e^k − 1) (f where |k| is tiny).
+
+    Parameters
+    ----------
+    k : mi.Float64
+        Rate, dimensionless.
+    f : mi.Float64
+        Fraction of the piece, in [0, 1].
+
+    Returns
+    -------
+    mi.Float64
+        The share, in [0, 1].
+    """
     small, safe = _safe(k)
     return dr.select(small, f, (dr.exp(safe * f) - 1.0) / (dr.exp(safe) - 1.0))
 
 
 def exponential_inverse(k, share):
-    """f ∈ [0, 1] with ``exponential_share``(k, f) = share."""
+    """Inverse of ``exponential_share``: the fraction f with ``exponential_share``(k, f) = share.
+
+    f = log(1 + share·(e^k − 1))/k (share where |k| is tiny), clipped to [0, 1].
+
+    Parameters
+    ----------
+    k : mi.Float64
+        Rate, dimensionless.
+    share : mi.Float64
+        Share of the piece's mass, in [0, 1].
+
+    Returns
+    -------
+    mi.Float64
+        f, in [0, 1].
+    """
     small, safe = _safe(k)
-    f = dr.log(dr.maximum(1.0 + share * (dr.exp(safe) - 1.0), 1e-300)) / safe
+    f = dr.log(dr.maximum(1.0 + share * (dr.exp(safe) - 1.0), LOG_FLOOR)) / safe
     return dr.clip(dr.select(small, share, f), 0.0, 1.0)
 
 
 def pick(index: mi.UInt32, values: list):
-    """values[index] per lane (the last value where index is past the end)."""
+    """Per-lane element ``values[index]`` of a list of Dr.Jit values.
+
+    Parameters
+    ----------
+    index : mi.UInt32
+        Index per lane.
+    values : list
+        Dr.Jit values (or Python numbers) of one type.
+
+    Returns
+    -------
+    Dr.Jit value
+        values[index] per lane; the last value where index is past the end.
+    """
     chosen = values[-1]
     for k in range(len(values) - 2, -1, -1):
         chosen = dr.select(index == k, values[k], chosen)
@@ -72,13 +141,40 @@ def pick(index: mi.UInt32, values: list):
 
 
 def count_below(x, bounds: list) -> mi.UInt32:
-    """How many of the ascending ``bounds`` are ≤ x."""
+    """Count of the ascending ``bounds`` that are ≤ x, per lane.
+
+    Parameters
+    ----------
+    x : mi.Float64
+        Value per lane.
+    bounds : list
+        Ascending bounds (per lane or scalars), in the unit of x.
+
+    Returns
+    -------
+    mi.UInt32
+        The count, in [0, len(bounds)].
+    """
     return sum((dr.select(x >= b, mi.UInt32(1), mi.UInt32(0)) for b in bounds), mi.UInt32(0))
 
 
 def locate(target, cumulative: list) -> tuple[mi.UInt32, mi.Float64]:
-    """(piece j, the share of piece j below ``target``) for an ascending ``cumulative`` c_0 ≤ … ≤ c_n
-    of the pieces' masses: j is the first piece with target < c_{j+1} (the last one takes the rest)."""
+    """Piece holding ``target`` in the cumulative masses c_0 ≤ … ≤ c_n of pieces, and its share below it.
+
+    j is the first piece with target < c_{j+1} (the last one takes the rest).
+
+    Parameters
+    ----------
+    target : mi.Float64
+        Cumulative mass to locate, in [c_0, c_n].
+    cumulative : list of mi.Float64
+        Ascending cumulative masses c_0 ≤ … ≤ c_n of the n pieces.
+
+    Returns
+    -------
+    tuple of (mi.UInt32, mi.Float64)
+        (piece j, the share of piece j's mass below ``target``, in [0, 1]; 0 for an empty piece).
+    """
     j = dr.minimum(count_below(target, cumulative[1:-1]), len(cumulative) - 2)
     low, high = pick(j, cumulative[:-1]), pick(j, cumulative[1:])
     share = dr.select(high > low, (target - low) / dr.select(high > low, high - low, 1.0), 0.0)
@@ -86,8 +182,22 @@ def locate(target, cumulative: list) -> tuple[mi.UInt32, mi.Float64]:
 
 
 def inserted(points: list, x) -> list:
-    """The ascending ``points`` with x inserted in order (per lane): out_0 = min(p_0, x),
-    out_k = max(p_{k−1}, min(p_k, x)), out_n = max(p_{n−1}, x)."""
+    """Ascending ``points`` with x inserted in order, per lane.
+
+    out_0 = min(p_0, x), out_k = max(p_{k−1}, min(p_k, x)), out_n = max(p_{n−1}, x).
+
+    Parameters
+    ----------
+    points : list of mi.Float64
+        Ascending points p_0 ≤ … ≤ p_{n−1} (m).
+    x : mi.Float64
+        Point to insert (m).
+
+    Returns
+    -------
+    list of mi.Float64
+        The n + 1 ascending points.
+    """
     return ([dr.minimum(points[0], x)] + [dr.maximum(a, dr.minimum(b, x)) for a, b in zip(points[:-1], points[1:])]
             + [dr.maximum(points[-1], x)])
 
@@ -100,25 +210,62 @@ class Segment:
         self.lengths = [b - a for a, b in zip(points[:-1], points[1:])]
 
     def piece_of(self, t) -> mi.UInt32:
-        """The piece holding distance t (the last one at or past the end)."""
+        """Piece holding distance t (the last one at or past the end).
+
+        Parameters
+        ----------
+        t : mi.Float64
+            Distance from the segment start (m).
+
+        Returns
+        -------
+        mi.UInt32
+            The piece's index j.
+        """
         return dr.minimum(count_below(t, self.points[1:-1]), len(self.lengths) - 1)
 
     def place(self, t) -> tuple[mi.UInt32, mi.Float64, mi.Float64]:
-        """(piece j, its start p_j, the fraction f = (t − p_j)/L_j) of distance t."""
+        """Piece, piece start and fraction of distance t: f = (t − p_j)/L_j.
+
+        Parameters
+        ----------
+        t : mi.Float64
+            Distance from the segment start (m).
+
+        Returns
+        -------
+        tuple of (mi.UInt32, mi.Float64, mi.Float64)
+            (piece j, its start p_j (m), the fraction f, in [0, 1]; 0 on an empty piece).
+        """
         j = self.piece_of(t)
         a, length = pick(j, self.points[:-1]), pick(j, self.lengths)
         return j, a, dr.select(length > 0, (t - a) / dr.select(length > 0, length, 1.0), 0.0)
 
     def at(self, j, f) -> mi.Float64:
-        """The distance at fraction f of piece j."""
+        """Distance (m, from the segment start) at fraction f of piece j.
+
+        Parameters
+        ----------
+        j : mi.UInt32
+            Piece index.
+        f : mi.Float64
+            Fraction of the piece, in [0, 1].
+
+        Returns
+        -------
+        mi.Float64
+            p_j + L_j f (m).
+        """
         return pick(j, self.points[:-1]) + pick(j, self.lengths) * f
 
 
 class Exponential:
-    """The pdf of values g_j ≥ 0 at the piece ends: piece j with probability W_j/W, W_j = L_j(g_j +
-    g_{j+1})/2 (trapezoid), and within it the density ∝ e^{k_j f}, k_j = log(g_{j+1}/g_j) (clipped to
-    ±``MAX_RATE``): pdf(t) = (W_j/W)·k_j e^{k_j f}/((e^{k_j} − 1) L_j). Only the chosen piece's k is
-    ever computed."""
+    """Piecewise-exponential pdf over a segment from values g_j ≥ 0 at the piece ends.
+
+    Piece j with probability W_j/W, W_j = L_j(g_j + g_{j+1})/2 (trapezoid), and within it the
+    density ∝ e^{k_j f}, k_j = log(g_{j+1}/g_j) (clipped to ±``MAX_RATE``):
+    pdf(t) = (W_j/W)·k_j e^{k_j f}/((e^{k_j} − 1) L_j). Only the chosen piece's k is ever computed.
+    """
 
     def __init__(self, segment: Segment, values: list):
         self.segment = segment
@@ -129,16 +276,40 @@ class Exponential:
         self.total = self.below[-1]
 
     def rate(self, j) -> mi.Float64:
-        """k_j of piece j."""
+        """Rate k_j = log(g_{j+1}/g_j) of piece j (dimensionless, clipped to ±``MAX_RATE``)."""
         return rate(pick(j, self.values[:-1]), pick(j, self.values[1:]))
 
     def sample(self, u: mi.Float64) -> mi.Float64:
-        """A distance with this pdf, from u ∈ [0, 1)."""
+        """Distance drawn with this pdf.
+
+        Parameters
+        ----------
+        u : mi.Float64
+            Uniform number in [0, 1).
+
+        Returns
+        -------
+        mi.Float64
+            The distance from the segment start (m).
+        """
         j, share = locate(u * self.total, self.below)
         return self.segment.at(j, exponential_inverse(self.rate(j), share))
 
     def pdf(self, j, f) -> mi.Float64:
-        """The pdf (m⁻¹) at fraction f of piece j; 0 where the values are all 0."""
+        """Pdf at fraction f of piece j.
+
+        Parameters
+        ----------
+        j : mi.UInt32
+            Piece index.
+        f : mi.Float64
+            Fraction of the piece, in [0, 1].
+
+        Returns
+        -------
+        mi.Float64
+            The pdf (m⁻¹); 0 where the values are all 0 or the piece is empty.
+        """
         length = pick(j, self.segment.lengths)
         weight = pick(j, self.below[1:]) - pick(j, self.below[:-1])
         ok = (self.total > 0) & (length > 0)
@@ -147,25 +318,54 @@ class Exponential:
 
 
 class OpticalDepth:
-    """Per channel λ the pdf σ̃_λ e^{−τ̃_λ}/(1 − e^{−τ_λ(L)}) of optical depths τ_λ at the piece ends
-    and coefficients σ_λ there (module docstring; a spectrum per piece end)."""
+    """Optical-depth pdf σ̃_λ e^{−τ̃_λ}/(1 − e^{−τ_λ(L)}) of each channel λ over a segment.
+
+    Built from the optical depths τ_λ at the piece ends and the coefficients σ_λ there (module
+    docstring; a spectrum per piece end).
+    """
 
     def __init__(self, segment: Segment, taus: list, sigmas: list):
         self.segment = segment
         self.taus, self.sigmas = taus, sigmas
 
     def sample(self, channel: mi.UInt32, u: mi.Float64) -> mi.Float64:
-        """A distance with channel ``channel``'s pdf (per lane), from u ∈ [0, 1):
-        τ̃ = −log(1 − u(1 − e^{−τ(L)}))."""
+        """Distance drawn with the pdf of channel ``channel`` (per lane): τ̃ = −log(1 − u(1 − e^{−τ(L)})).
+
+        Parameters
+        ----------
+        channel : mi.UInt32
+            Channel per lane.
+        u : mi.Float64
+            Uniform number in [0, 1).
+
+        Returns
+        -------
+        mi.Float64
+            The distance from the segment start (m).
+        """
         taus = [mi.Float64(channel_of(t, channel)) for t in self.taus]
-        target = -dr.log(dr.maximum(1.0 - u * (1.0 - dr.exp(-taus[-1])), 1e-300))
+        target = -dr.log(dr.maximum(1.0 - u * (1.0 - dr.exp(-taus[-1])), LOG_FLOOR))
         j, share = locate(target, taus)
         s0, s1 = (mi.Float64(channel_of(pick(j, s), channel)) for s in (self.sigmas[:-1], self.sigmas[1:]))
         return self.segment.at(j, exponential_inverse(rate(s0, s1), share))
 
     def pdfs(self, j, f, channels: int | None = None) -> list[mi.Float64]:
-        """The pdf (m⁻¹) of each channel (of the first ``channels``) at fraction f of piece j; 0 on a
-        segment without extinction."""
+        """Pdf of each channel at fraction f of piece j.
+
+        Parameters
+        ----------
+        j : mi.UInt32
+            Piece index.
+        f : mi.Float64
+            Fraction of the piece, in [0, 1].
+        channels : int, optional
+            Only the first ``channels`` channels (default: all of the spectrum's).
+
+        Returns
+        -------
+        list of mi.Float64
+            The pdf (m⁻¹) of each channel; 0 on a segment without extinction.
+        """
         low, high = pick(j, self.taus[:-1]), pick(j, self.taus[1:])
         s0, s1 = pick(j, self.sigmas[:-1]), pick(j, self.sigmas[1:])
         length = pick(j, self.segment.lengths)
@@ -181,5 +381,16 @@ class OpticalDepth:
 
 
 def rate(s0: mi.Float64, s1: mi.Float64) -> mi.Float64:
-    """log(s1/s0), clipped to ±``MAX_RATE`` (0 where both are 0)."""
-    return dr.clip(dr.log(dr.maximum(s1, 1e-300) / dr.maximum(s0, 1e-300)), -MAX_RATE, MAX_RATE)
+    """Log ratio log(s1/s0) of two values ≥ 0, clipped to ±``MAX_RATE`` (0 where both are 0).
+
+    Parameters
+    ----------
+    s0, s1 : mi.Float64
+        Values at a piece's start and end (≥ 0, in one unit).
+
+    Returns
+    -------
+    mi.Float64
+        The rate k, dimensionless, in [−``MAX_RATE``, ``MAX_RATE``].
+    """
+    return dr.clip(dr.log(dr.maximum(s1, LOG_FLOOR) / dr.maximum(s0, LOG_FLOOR)), -MAX_RATE, MAX_RATE)

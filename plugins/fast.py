@@ -1,13 +1,15 @@
 """A fast path tracer for optically thin spherical atmospheres: plugin ``skyref_fast``.
 
-Estimator (Lambertian ground; DESIGN.md, "Optically thin media")
------------------------------------------------------------
+Estimator (Lambertian ground)
+-----------------------------
 Geometry is float64 and planet-centred: a point is q = p − c (c the planet centre of
-the observer frame), a ray (q, d) has its tangent point at t* = −q·d and the squared
-distance r*² = |q + t* d|² of the line from the centre, so r(t)² = r*² + (t − t*)² and
-h(t) = r(t) − R_g with no cancellation worth a metre. Each segment is the part of the
-ray inside the top sphere, ended by the ground sphere if it hits it (float64 roots; the
-Mitsuba ground mesh and top sphere are never intersected).
+the observer frame), and a ray (q, d) is described as the numpy physics describes it, by the
+altitude h0 = |q| − R_g of its start and the cosine μ = q·d/|q| of its zenith angle there:
+radii, crossings and segments come from the kernels of ``skyref.atmosphere.planet``
+(``radius_after``, ``line_crossings``, ``air_segment``, ``ground_hit``), the same code the numpy
+optical depth and the models run, here in Dr.Jit's float64. Each segment is the part of the ray
+inside the top sphere, ended by the ground sphere if it hits it (the Mitsuba ground mesh and top
+sphere are never intersected).
 
 Every segment [0, L] is cut at t* and where it crosses the altitude levels (each density
 profile's ``levels``: its breakpoints, and for an exponential one a level every 6 scale
@@ -70,20 +72,17 @@ give every path about ``rr_depth`` segments whatever it carries, so a continuati
 much as a path; K spends a clear Earth sample's time on atmospheres whose segments are cheap, where
 light scattered more than once carries most of the radiance and most of its variance (Mars's dust).
 
-``proposal`` "density" (integrator name ``fast-density``) is the earlier estimator: one collision
-serves both parts, drawn from an exponential fit of the channel mean of σs·T between the piece
-ends, no shadow cuts, no sun lobe, and the channel-mean phase mixture (every channel's pdf the same,
-so no ρ).
+``proposal`` "density" (integrator name ``fast-density``) is the simpler estimator, kept for
+comparison (``benchmarks/efficiency.py``): one collision serves both parts, drawn from an exponential
+fit of the channel mean of σs·T between the piece ends, no shadow cuts, no sun lobe, and the
+channel-mean phase mixture (every channel's pdf the same, so no ρ).
 
 Ground (``ground_albedo`` a, default 0): a segment that ends on the ground sphere has
 L(0, −d) = ∫_0^L T σs L_s dt + T(L)·L_ground. With a > 0 one branch is drawn: the medium (both
-collisions) with probability q = clip(1 − T̄(L), 0.5, 0.95) (q = 0 where the medium cannot be
-sampled), their weights divided by q, else the ground with weight T_λ(L)/(1 − q):
-unbiased per channel. The floor of 0.5 keeps at least half the samples on the in-scattering,
-which is most of a near surface's radiance in blue (1 − T̄ alone gave it a fifth there: the
-floor took the default terrain's blue error at 64 spp from 13.5 % to 7.3 % in 31 % less time). At the
-ground point (moved to ``GROUND_OFFSET`` above the sphere
-along the exact normal, float64) NEE adds a/π·max(n·s, 0)·T_sun·E and the path goes on
+collisions) with probability q = clip(1 − T̄(L), ``MEDIUM_FLOOR``, ``MEDIUM_CEILING``) (q = 0 where the
+medium cannot be sampled), their weights divided by q, else the ground with weight T_λ(L)/(1 − q):
+unbiased per channel. At the ground point (moved to ``GROUND_OFFSET`` above the sphere along the
+exact normal, float64) NEE adds a/π·max(n·s, 0)·T_sun·E and the path goes on
 in a cosine-weighted direction about n (float64 frame), throughput × a; the ground event
 counts as one interaction for ``max_depth``. With a = 0 the estimator and its random
 stream are the black-ground ones.
@@ -126,7 +125,9 @@ import drjit as dr
 import mitsuba as mi
 import numpy as np
 
+from skyref.atmosphere.arrays import drjit_namespace
 from skyref.atmosphere.optical_depth import column as vertical_column
+from skyref.atmosphere.planet import air_segment, ground_hit, line_crossings, radius_after
 from skyref.errors import InputError
 from skyref.plugins.jit_atmosphere import JitAtmosphere, density
 from skyref.plugins.distance import Exponential, OpticalDepth, Segment, inserted, pick
@@ -137,7 +138,8 @@ from skyref.plugins.sun_columns import SunColumns
 PLUGIN = "skyref_fast"
 #: A ground event restarts the path this far (m) above the ground sphere (float64).
 GROUND_OFFSET = 0.05
-#: Gauss–Legendre nodes per piece.
+#: Gauss–Legendre nodes per piece (pieces have a monotone altitude and no density kink; the error bound
+#: is tested in ``tests/plugins/test_fast.py`` against ``skyref.atmosphere.optical_depth``).
 NODES = 6
 #: The sunlit proposal's share of samples drawn in proportion to σs·T alone (the defensive part:
 #: light scattered more than once also reaches the air the sun does not light).
@@ -156,22 +158,45 @@ SPLIT_BUDGET = 54
 MAX_SPLIT = 4
 #: Distance proposals: "sunlit" (the default) and "density" (σs·T at the piece ends only).
 PROPOSALS = ("sunlit", "density")
+#: Where a segment ends on a lit surface, the medium branch's probability q = 1 − T̄ is at least this:
+#: the in-scattering carries most of a near surface's radiance in blue, where T̄ alone is set by red.
+MEDIUM_FLOOR = 0.5
+#: ... and at most this, so that the surface branch's weight T/(1 − q) stays within 20 T.
+MEDIUM_CEILING = 0.95
+#: 1 − (d·s)² below which a segment runs along the axis of the planet's shadow cylinder (crossing it nowhere).
+ALONG_SHADOW_AXIS = 1e-12
 
 
 def altitude_levels(atmosphere) -> np.ndarray:
-    """Altitudes (m) that cut segments into pieces: 0, the top and every profile's own ``levels``
-    (``skyref.atmosphere.density``: its breakpoints, and the levels a steep profile needs)."""
+    """Altitudes that cut segments into pieces: 0, the top and every profile's own ``levels``.
+
+    A profile's ``levels`` (``skyref.atmosphere.density``) are its breakpoints and the levels a steep
+    profile needs.
+
+    Parameters
+    ----------
+    atmosphere : Atmosphere
+        The atmosphere.
+
+    Returns
+    -------
+    numpy.ndarray
+        The altitudes (m), ascending, unique, from 0 to the top, shape (levels,).
+    """
     top = atmosphere.thickness
     return np.array(sorted({0.0, top}.union(*(c.density.levels(top) for c in atmosphere.constituents))))
 
 
 @dataclass
 class Collisions:
-    """A segment's forced collisions (``FastCore.collide``): ``ok`` where the medium can be sampled;
-    the sun's collision at ``t_sun`` with weight T·σs/p (per channel) and its per-constituent βsc;
-    the next one, where the path goes on, at ``t_next`` with weight T·σs/p_hero, every channel's pdf
-    ``pdfs`` of it and its βsc (the density proposal: one collision, both roles, pdfs 1); whether the
-    segment ends on a surface, its end ``t_end`` and its transmittance."""
+    """A segment's forced collisions (``FastCore.collide``).
+
+    ``ok`` where the medium can be sampled; the sun's collision at ``t_sun`` (m) with weight T·σs/p
+    (per channel) and its per-constituent βsc (m⁻¹); the next one, where the path goes on, at
+    ``t_next`` (m) with weight T·σs/p_hero, every channel's pdf ``pdfs`` of it (m⁻¹) and its βsc (the
+    density proposal: one collision, both roles, pdfs 1); whether the segment ``ends`` on a surface,
+    its end ``t_end`` (m) and its ``transmittance``.
+    """
 
     ok: mi.Bool
     t_sun: mi.Float64
@@ -192,19 +217,45 @@ def _forward(constituent) -> bool:
 
 
 def sun_lobe(atmosphere) -> JitLobe | None:
-    """The lobe about the sun of the continuation directions: Henyey–Greenstein with the largest
-    ``lobe_asymmetry`` g of the atmosphere's forward-scattering (HG, Cornette–Shanks) constituents,
-    so that paths turn toward the aerosol's forward peak as seen from the next vertex; None without one."""
+    """Lobe about the sun of the continuation directions.
+
+    Henyey–Greenstein with the largest ``lobe_asymmetry`` g of the atmosphere's forward-scattering
+    (HG, Cornette–Shanks) constituents, so that paths turn toward the aerosol's forward peak as seen
+    from the next vertex.
+
+    Parameters
+    ----------
+    atmosphere : Atmosphere
+        The atmosphere.
+
+    Returns
+    -------
+    JitLobe or None
+        The lobe; None without a forward-scattering constituent (or with g ≤ 0).
+    """
     gs = [c.phase.lobe_asymmetry for c in atmosphere.constituents if _forward(c)]
     return jit_lobe(HenyeyGreenstein(max(gs))) if gs and max(gs) > 0 else None
 
 
 def sun_lobe_share(atmosphere) -> float:
-    """``SUN_LOBE_SHARE`` times the forward scatterers' (HG, Cornette–Shanks) share of the vertical
+    """Share of the continuation directions drawn from the lobe about the sun.
+
+    ``SUN_LOBE_SHARE`` times the forward scatterers' (HG, Cornette–Shanks) share of the vertical
     scattering optical depth at 550 nm: 0.3 on Mars's dust, about 0.01 on a clear Earth sky,
-    where the lobe only costs samples (measured: 20 % more variance at 0.2 with a sun at 20°).
-    With the sun below the horizon the share is at least ``SUN_LOBE_SHARE`` (``FastCore.radiance``):
-    in twilight only the air toward the sun is lit (measured 1.2× more efficient at −4°)."""
+    where the lobe only costs samples. With the sun below the horizon the share is at least
+    ``SUN_LOBE_SHARE`` (``FastCore.radiance``): in twilight only the air toward the sun is lit
+    (the measurements: ``benchmarks/README.md``).
+
+    Parameters
+    ----------
+    atmosphere : Atmosphere
+        The atmosphere.
+
+    Returns
+    -------
+    float
+        The share, in [0, ``SUN_LOBE_SHARE``]; 0 where nothing scatters.
+    """
     wavelength = np.array([550.0])
     column = [float(c.scattering(wavelength)[0]) * float(vertical_column(c.density, 0.0, 1.0, atmosphere.thickness,
                                                                        atmosphere.ground_radius)[0])
@@ -214,17 +265,52 @@ def sun_lobe_share(atmosphere) -> float:
 
 
 def split_count(atmosphere) -> int:
-    """Continuations from the camera segment's next collision (module docstring, "Splitting"): as
-    many as make a sample cost about a clear Earth one, ⌈``SPLIT_BUDGET``/(pieces × constituents)⌉
+    """Continuations from the camera segment's next collision (module docstring, "Splitting").
+
+    As many as make a sample cost about a clear Earth one, ⌈``SPLIT_BUDGET``/(pieces × constituents)⌉
     at most ``MAX_SPLIT``, pieces those of a segment (two per altitude level and the shadow's two
-    cuts). 1 on the Earth presets; 4 on Mars (6 + 2 pieces, 2 constituents), where orders ≥ 2 carry
-    two thirds of the radiance and nearly all its variance."""
+    cuts). 1 on the Earth presets; 4 on Mars (6 + 2 pieces, 2 constituents), whose dust scatters
+    light many times.
+
+    Parameters
+    ----------
+    atmosphere : Atmosphere
+        The atmosphere.
+
+    Returns
+    -------
+    int
+        K, in [1, ``MAX_SPLIT``].
+    """
     pieces = 2 * len(altitude_levels(atmosphere)) + 2
     return max(1, min(MAX_SPLIT, math.ceil(SPLIT_BUDGET / (pieces * len(atmosphere.constituents)))))
 
 
 class FastCore:
-    """The variant-independent estimator (see the module docstring)."""
+    """The variant-independent estimator (see the module docstring).
+
+    Parameters
+    ----------
+    atmosphere : JitAtmosphere
+        The atmosphere and the observer altitude.
+    max_depth : int
+        Longest path in interactions (Mitsuba's convention: 2 is single scattering); −1 unbounded.
+    rr_depth : int
+        Depth from which Russian roulette runs, ≥ 1.
+    ground_albedo : float
+        Lambertian albedo a of the ground sphere, in [0, 1] (0: black).
+    aovs : bool
+        Whether ``radiance`` fills the AOVs (``AOVS``).
+    proposal : str
+        One of ``PROPOSALS``: "sunlit" or "density".
+    split : int
+        Continuations K from the camera segment's next collision; 0: ``split_count``.
+
+    Raises
+    ------
+    InputError
+        If an argument is outside the ranges above.
+    """
 
     def __init__(self, atmosphere: JitAtmosphere, max_depth: int = -1, rr_depth: int = 3,
                  ground_albedo: float = 0.0, aovs: bool = False, proposal: str = "sunlit", split: int = 0):
@@ -252,156 +338,312 @@ class FastCore:
         self.rr_depth = rr_depth
         a = atmosphere.atmosphere
         self.R = float(a.ground_radius)
-        self.Rt = float(a.top_radius)
+        self.top = float(a.thickness)
         self.r0 = float(atmosphere.r0)
-        self.level_radii2 = [float((self.R + h) ** 2) for h in altitude_levels(a)]
+        self.levels = [float(h) for h in altitude_levels(a)]
+        self.xp = drjit_namespace()
         x, w = np.polynomial.legendre.leggauss(NODES)
         self.gl = list(zip(x.tolist(), w.tolist()))
 
     # -- coefficients ------------------------------------------------------------------
     def betas(self, wavelengths):
-        """Per-constituent (βsc, βex) spectra at the lanes' wavelengths."""
+        """Per-constituent (βsc, βex) spectra (m⁻¹ at unit density) at the lanes' wavelengths (nm)."""
         return ([b(wavelengths) for b in self.atm.scattering], [b(wavelengths) for b in self.atm.extinction])
 
     def rhos(self, h):
+        """Density ρ_c of every constituent (dimensionless) at altitudes h (m), evaluated at max(h, 0)."""
         h = mi.Float(dr.maximum(h, 0.0))
         return [density(p, h) for p in self.atm.profiles]
 
     def sigma(self, rhos, betas):
+        """Coefficient Σ_c ρ_c β_c (m⁻¹) of densities ``rhos`` and per-constituent spectra ``betas``."""
         return sum(r * b for r, b in zip(rhos, betas))
 
     # -- geometry --------------------------------------------------------------------
     def line(self, q, d):
-        """(t*, r*²) of the ray (q, d), q relative to the planet centre."""
-        tstar = -dr.dot(q, d)
-        m = q + tstar * d
-        return tstar, dr.dot(m, m)
+        """Start altitude and zenith cosine of a ray, the arguments of ``skyref.atmosphere.planet``'s kernels.
+
+        Parameters
+        ----------
+        q : mi.Vector3d
+            Ray origin relative to the planet centre (m).
+        d : mi.Vector3d
+            Unit direction.
+
+        Returns
+        -------
+        tuple of mi.Float64
+            (h0, μ): the altitude of q (m) and the cosine of d's zenith angle there.
+        """
+        r0 = dr.norm(q)
+        return r0 - self.R, dr.dot(q, d) / r0
 
     def segment(self, q, d):
-        """(inside, t_end, hits_ground) of the ray (q, d) with the atmosphere (t from 0)."""
-        tstar, rt2 = self.line(q, d)
-        disc_top = self.Rt ** 2 - rt2
-        s_top = dr.sqrt(dr.maximum(disc_top, 0.0))
-        t_in = dr.maximum(tstar - s_top, 0.0)
-        t_out = tstar + s_top
-        disc_g = self.R ** 2 - rt2
-        t_g = tstar - dr.sqrt(dr.maximum(disc_g, 0.0))
-        ground = (disc_g > 0) & (t_g > 0)
-        t_out = dr.select(ground, t_g, t_out)
-        inside = (disc_top > 0) & (t_out > t_in)
-        return inside, t_in, t_out, ground, tstar, rt2
+        """Segment of a ray inside the atmosphere (``planet.air_segment`` and ``planet.ground_hit``).
 
-    def cuts(self, tstar, rt2, t_in, t_out):
-        """The piece ends: crossings of every level and t*, clipped to [t_in, t_out]."""
-        s = [dr.sqrt(dr.maximum(r2 - rt2, 0.0)) for r2 in self.level_radii2]
-        points = [tstar - x for x in reversed(s)] + [tstar] + [tstar + x for x in s]
-        return [dr.clip(p, t_in, t_out) for p in points]
+        Parameters
+        ----------
+        q : mi.Vector3d
+            Ray origin relative to the planet centre (m).
+        d : mi.Vector3d
+            Unit direction.
 
-    def shadow_cuts(self, q, d, s64, tstar, t_in, t_out) -> list:
-        """Where the segment crosses the boundary of the planet's shadow (clipped to [t_in, t_out];
-        t_in where it does not): the roots of |p_⊥|² = R² with p·s < 0, p = q + t d, p_⊥ = p − (p·s)s
-        (the shadow is the cylinder of radius R behind the planet). |p_⊥|² = A t² + B t + C with
-        A = 1 − (d·s)², B = −2(t* + (q·s)(d·s)), C = |q|² − (q·s)² − R²."""
+        Returns
+        -------
+        tuple
+            (inside, t_in (m), t_out (m), hits_ground, h0 (m), μ), distances from q; t_out is the
+            ground hit where the ray meets the ground sphere.
+        """
+        h0, mu = self.line(q, d)
+        t_in, t_out = air_segment(self.xp, h0, mu, self.R, self.top)
+        t_ground = ground_hit(self.xp, h0, mu, self.R)
+        inside = t_out > t_in
+        return inside, t_in, t_out, inside & (t_ground <= t_out), h0, mu
+
+    def cuts(self, h0, mu, t_in, t_out):
+        """Piece ends of a segment: t* = −r0 μ (the lowest point) and the crossings of every level.
+
+        The crossings come from ``planet.line_crossings`` (t* for a level the line misses).
+
+        Parameters
+        ----------
+        h0 : mi.Float64
+            Start altitude (m).
+        mu : mi.Float64
+            Cosine of the zenith angle at the start.
+        t_in, t_out : mi.Float64
+            The segment (m from the start).
+
+        Returns
+        -------
+        list of mi.Float64
+            The piece ends (m), in order, clipped to [t_in, t_out], 2·levels + 1 of them.
+        """
+        tstar = -(self.R + h0) * mu
+        crossings = [line_crossings(self.xp, h0, mu, level, self.R) for level in self.levels]
+        near = [dr.select(dr.isnan(t), tstar, t) for t, _ in reversed(crossings)]
+        far = [dr.select(dr.isnan(t), tstar, t) for _, t in crossings]
+        return [dr.clip(p, t_in, t_out) for p in near + [tstar] + far]
+
+    def shadow_cuts(self, q, d, s64, t_in, t_out) -> list:
+        """Distances where the segment crosses the boundary of the planet's shadow.
+
+        The roots of |p_⊥|² = R² with p·s < 0, p = q + t d, p_⊥ = p − (p·s)s (the shadow is the
+        cylinder of radius R behind the planet). |p_⊥|² = A t² + B t + C with A = 1 − (d·s)²,
+        B = 2(q·d − (q·s)(d·s)), C = |q|² − (q·s)² − R².
+
+        Parameters
+        ----------
+        q : mi.Vector3d
+            Ray origin relative to the planet centre (m).
+        d : mi.Vector3d
+            Unit direction of the ray.
+        s64 : mi.Vector3d
+            Unit direction toward the sun.
+        t_in, t_out : mi.Float64
+            The segment (m from q).
+
+        Returns
+        -------
+        list of mi.Float64
+            The two crossings (m), clipped to [t_in, t_out]; t_in where the segment does not cross
+            (or runs along the cylinder's axis, ``ALONG_SHADOW_AXIS``).
+        """
         qs, ds = dr.dot(q, s64), dr.dot(d, s64)
         a = 1.0 - ds * ds
-        b = -2.0 * (tstar + qs * ds)
+        b = 2.0 * (dr.dot(q, d) - qs * ds)
         c = dr.dot(q, q) - qs * qs - self.R ** 2
         disc = b * b - 4.0 * a * c
         root = dr.sqrt(dr.maximum(disc, 0.0))
-        safe_a = dr.select(a > 1e-12, a, 1.0)
+        safe_a = dr.select(a > ALONG_SHADOW_AXIS, a, 1.0)
         cuts = []
         for sign in (-1.0, 1.0):
             t = (-b + sign * root) / (2.0 * safe_a)
-            crosses = (a > 1e-12) & (disc > 0) & (qs + t * ds < 0)
+            crosses = (a > ALONG_SHADOW_AXIS) & (disc > 0) & (qs + t * ds < 0)
             cuts.append(dr.select(crosses, dr.clip(t, t_in, t_out), t_in))
         return cuts
 
-    def altitude(self, tstar, rt2, t):
-        """Altitude (m) at t, float64."""
-        dt = t - tstar
-        return dr.sqrt(rt2 + dt * dt) - self.R
+    def altitude(self, h0, mu, t):
+        """Altitude (m, float64) at distance t (m) along the ray (h0, μ): r(t) − R_g (``planet.radius_after``).
 
-    def depth(self, tstar, rt2, a, b, beta_t):
-        """Optical depth over [a, b] (Gauss–Legendre, one piece), per channel."""
-        return self.depths(tstar, rt2, a, b, [beta_t])[0]
+        float64 rounds it to ~1e-9 m, far below any density's scale, without ``rise_after``'s division
+        at every node.
+        """
+        return radius_after(self.xp, self.R + h0, mu, t) - self.R
+
+    def depth(self, h0, mu, a, b, beta_t):
+        """Optical depth (dimensionless, per channel) over [a, b] (m) of one piece, by Gauss–Legendre.
+
+        ``beta_t`` holds the per-constituent extinction spectra (m⁻¹ at unit density).
+        """
+        return self.depths(h0, mu, a, b, [beta_t])[0]
 
     @dr.syntax
-    def depths(self, tstar, rt2, a, b, coefficients: list) -> list:
-        """∫σ dt over [a, b] (Gauss–Legendre, one piece) of each coefficient σ = Σ_c ρ_c β_c of
-        ``coefficients`` (per-constituent β lists), per channel, the densities shared; 0 where the
-        piece is empty. A piece empty in every lane of a SIMD packet costs nothing there (Dr.Jit skips
-        the branch): the half of the pieces a rising ray never crosses, on the camera segments (a
-        packet holds one pixel's samples) and the sun rays."""
+    def depths(self, h0, mu, a, b, coefficients: list) -> list:
+        """Integrals ∫σ dt over one piece [a, b] of several coefficients σ = Σ_c ρ_c β_c, the densities shared.
+
+        Gauss–Legendre per channel; 0 where the piece is empty. A piece empty in every lane of a SIMD
+        packet costs nothing there (Dr.Jit skips the branch): the half of the pieces a rising ray
+        never crosses, on the camera segments (a packet holds one pixel's samples) and the sun rays.
+
+        Parameters
+        ----------
+        h0 : mi.Float64
+            Start altitude of the ray (m).
+        mu : mi.Float64
+            Cosine of its zenith angle at the start.
+        a, b : mi.Float64
+            The piece (m from the start).
+        coefficients : list
+            Per-constituent β lists (spectra, m⁻¹ at unit density), one per coefficient.
+
+        Returns
+        -------
+        list of mi.UnpolarizedSpectrum
+            The optical depths (dimensionless), one per coefficient.
+        """
         totals = [dr.zeros(mi.UnpolarizedSpectrum, dr.width(a)) for _ in coefficients]
         if b > a:
-            totals = self.quadrature(tstar, rt2, a, b, coefficients)
+            totals = self.quadrature(h0, mu, a, b, coefficients)
         return totals
 
-    def quadrature(self, tstar, rt2, a, b, coefficients: list) -> list:
-        """``depths`` over a piece, by ``NODES``-point Gauss–Legendre."""
+    def quadrature(self, h0, mu, a, b, coefficients: list) -> list:
+        """``depths`` over a non-empty piece, by ``NODES``-point Gauss–Legendre (same arguments and result)."""
         half, mid = (b - a) * 0.5, (a + b) * 0.5
         totals = [dr.zeros(mi.UnpolarizedSpectrum, dr.width(a)) for _ in coefficients]
         for x, w in self.gl:
-            rhos = self.rhos(self.altitude(tstar, rt2, mid + half * x))
+            rhos = self.rhos(self.altitude(h0, mu, mid + half * x))
             totals = [total + w * self.sigma(rhos, beta) for total, beta in zip(totals, coefficients)]
         return [total * mi.Float(half) for total in totals]
 
     def transmittance_along(self, q, d, beta_t):
-        """T from q along d to the top; 0 where the ray hits the ground."""
-        inside, t_in, t_out, ground, tstar, rt2 = self.segment(q, d)
-        points = self.cuts(tstar, rt2, t_in, t_out)
+        """Transmittance from a point along a ray to the top of the atmosphere.
+
+        Parameters
+        ----------
+        q : mi.Vector3d
+            Ray origin relative to the planet centre (m).
+        d : mi.Vector3d
+            Unit direction.
+        beta_t : list of mi.UnpolarizedSpectrum
+            Per-constituent extinction spectra (m⁻¹ at unit density).
+
+        Returns
+        -------
+        mi.UnpolarizedSpectrum
+            T, dimensionless in [0, 1]; 0 where the ray hits the ground, 1 where it misses the air.
+        """
+        inside, t_in, t_out, ground, h0, mu = self.segment(q, d)
+        points = self.cuts(h0, mu, t_in, t_out)
         tau = dr.zeros(mi.UnpolarizedSpectrum, dr.width(t_in))
         for a, b in zip(points[:-1], points[1:]):
-            tau += self.depth(tstar, rt2, a, b, beta_t)
+            tau += self.depth(h0, mu, a, b, beta_t)
         return dr.select(ground, 0.0, dr.select(inside, dr.exp(-tau), 1.0))
 
     # -- the forced collision --------------------------------------------------------
     def sun_phase(self, mu: mi.Float) -> list[mi.Float]:
-        """Φ_c(μ) (sr⁻¹) of each constituent at the cosine μ = d·s between the segment and the sun
-        (constant along a straight segment); 0 for a constituent without a phase function."""
+        """Phase function Φ_c(μ) of each constituent at the cosine μ = d·s between the segment and the sun.
+
+        μ is constant along a straight segment.
+
+        Parameters
+        ----------
+        mu : mi.Float
+            μ = d·s, in [−1, 1].
+
+        Returns
+        -------
+        list of mi.Float
+            Φ_c(μ) (sr⁻¹), one per constituent; 0 for a constituent without a phase function.
+        """
         values = [mi.Float(0.0)] * len(self.atm.profiles)
         for index, lobe in zip(self.phase.indices, self.phase.lobes):
             values[index] = lobe.value(mu)
         return values
 
     def lighting(self, rhos, beta_s, beta_t, sun_phase, r2, rmu) -> mi.UnpolarizedSpectrum:
-        """ℓ = Σ_c σs,c Φ_c(μ)·T̃_sun·V (m⁻¹ sr⁻¹, per channel) at a point: how much sunlight the air
-        there scatters along the segment, T̃_sun the tabulated sun transmittance (``sun_columns``),
-        V whether the sun is above the point's horizon (0 in the planet's shadow)."""
+        """Sunlight ℓ = Σ_c σs,c Φ_c(μ)·T̃_sun·V that the air at a point scatters along the segment.
+
+        T̃_sun is the tabulated sun transmittance (``sun_columns``), V whether the sun is above the
+        point's horizon (0 in the planet's shadow).
+
+        Parameters
+        ----------
+        rhos : list of mi.Float
+            Densities ρ_c at the point (dimensionless).
+        beta_s, beta_t : list of mi.UnpolarizedSpectrum
+            Per-constituent scattering and extinction spectra (m⁻¹ at unit density).
+        sun_phase : list of mi.Float
+            Φ_c(d·s) (sr⁻¹, ``sun_phase``).
+        r2 : mi.Float64
+            Squared radius of the point (m², from the planet centre).
+        rmu : mi.Float64
+            r·μ_s (m), μ_s the cosine of the sun's zenith angle at the point.
+
+        Returns
+        -------
+        mi.UnpolarizedSpectrum
+            ℓ (m⁻¹ sr⁻¹, per channel).
+        """
         columns = self.sun_columns.columns(r2, rmu)
         tau_sun = sum(n * b for n, b in zip(columns, beta_t))
         lit = sum(r * b * f for r, b, f in zip(rhos, beta_s, sun_phase)) * dr.exp(-tau_sun)
         return dr.select(self.sun_columns.visible(r2, rmu), lit, 0.0)
 
     def collide(self, q, d, s64, u_sun, u_next, hero, beta_s, beta_t, sun_phase, t_shape) -> "Collisions":
-        """The segment's two forced collisions (module docstring, "Collision forcing"), on the segment
-        ended by the ground sphere or by a scene shape at ``t_shape`` (inf where none), whichever
-        comes first."""
-        inside, t_in, t_out, ground, tstar, rt2 = self.segment(q, d)
+        """The segment's two forced collisions (module docstring, "Collision forcing").
+
+        The segment is ended by the ground sphere or by a scene shape at ``t_shape``, whichever comes first.
+
+        Parameters
+        ----------
+        q : mi.Vector3d
+            Segment start relative to the planet centre (m).
+        d : mi.Vector3d
+            Unit direction.
+        s64 : mi.Vector3d
+            Unit direction toward the sun.
+        u_sun, u_next : mi.Float
+            Uniform numbers of the sun's and the next collision.
+        hero : mi.UInt32
+            The hero channel per lane.
+        beta_s, beta_t : list of mi.UnpolarizedSpectrum
+            Per-constituent scattering and extinction spectra (m⁻¹ at unit density).
+        sun_phase : list of mi.Float
+            Φ_c(d·s) (sr⁻¹, ``sun_phase``).
+        t_shape : mi.Float
+            Distance to the first scene shape (m), inf where none.
+
+        Returns
+        -------
+        Collisions
+            The collisions, their weights and pdfs, and the segment's end and transmittance.
+        """
+        inside, t_in, t_out, ground, h0, mu = self.segment(q, d)
         shape = mi.Float64(t_shape) < t_out
         ground |= shape
         t_out = dr.select(shape, mi.Float64(t_shape), t_out)
-        points = self.cuts(tstar, rt2, t_in, t_out)
+        points = self.cuts(h0, mu, t_in, t_out)
         if self.sunlit:
-            for cut in self.shadow_cuts(q, d, s64, tstar, t_in, t_out):
+            for cut in self.shadow_cuts(q, d, s64, t_in, t_out):
                 points = inserted(points, cut)
         segment = Segment(points)
-        ends = [self.rhos(self.altitude(tstar, rt2, p)) for p in points]
+        ends = [self.rhos(self.altitude(h0, mu, p)) for p in points]
         taus = [dr.zeros(mi.UnpolarizedSpectrum, dr.width(t_in))]
         scattering = [dr.zeros(mi.UnpolarizedSpectrum, dr.width(t_in))]
         for a, b in zip(points[:-1], points[1:]):
-            tau, tau_s = self.depths(tstar, rt2, a, b, [beta_t, beta_s])
+            tau, tau_s = self.depths(h0, mu, a, b, [beta_t, beta_s])
             taus.append(taus[-1] + tau)
             scattering.append(scattering[-1] + tau_s)
         ok = inside & (channel_mean(scattering[-1]) > 0)
         t_segment = dr.select(inside, dr.exp(-taus[-1]), 1.0)
         # The sun's collision: the lit proposal mixed with the optical-depth one, channel means.
-        lit = Exponential(segment, [channel_mean(self.light(r, p, q, d, s64, tstar, rt2, beta_s, beta_t, sun_phase)
+        lit = Exponential(segment, [channel_mean(self.light(r, p, q, d, s64, h0, mu, beta_s, beta_t, sun_phase)
                                                    * dr.exp(-tau)) for r, p, tau in zip(ends, points, taus)])
         optical = OpticalDepth(segment, [mi.UnpolarizedSpectrum(channel_mean(t)) for t in taus],
                                [mi.UnpolarizedSpectrum(channel_mean(self.sigma(r, beta_t))) for r in ends])
         t_sun, pdf_sun = self.sample_sun_collision(segment, lit, optical, mi.Float64(u_sun))
-        sun = self.collision(tstar, rt2, segment, taus, t_sun, beta_s, beta_t)
+        sun = self.collision(h0, mu, segment, taus, t_sun, beta_s, beta_t)
         sun_weight = sun[1] / mi.Float(dr.select(pdf_sun > 0, pdf_sun, 1.0))
         if not self.sunlit:
             return Collisions(ok & (pdf_sun > 0), t_sun, sun_weight, sun[2], t_sun, sun_weight,
@@ -412,23 +654,43 @@ class FastCore:
         j, _, f = segment.place(t_next)
         pdfs = mi.UnpolarizedSpectrum([mi.Float(p) for p in depth.pdfs(j, f)])
         pdf = channel_of(pdfs, hero)
-        _, value, per_next = self.collision(tstar, rt2, segment, taus, t_next, beta_s, beta_t)
+        _, value, per_next = self.collision(h0, mu, segment, taus, t_next, beta_s, beta_t)
         next_weight = value / dr.select(pdf > 0, pdf, 1.0)
         return Collisions(ok & (pdf_sun > 0) & (pdf > 0), t_sun, sun_weight, sun[2], t_next, next_weight, pdfs,
                           per_next, inside & ground, t_out, t_segment)
 
-    def light(self, rhos, p, q, d, s64, tstar, rt2, beta_s, beta_t, sun_phase) -> mi.UnpolarizedSpectrum:
-        """What the lit proposal follows at distance p, times T: ``lighting`` (the density
-        proposal: σs)."""
+    def light(self, rhos, p, q, d, s64, h0, mu, beta_s, beta_t, sun_phase) -> mi.UnpolarizedSpectrum:
+        """What the lit proposal follows at distance p (m) along the segment, before the factor T.
+
+        ``lighting`` (m⁻¹ sr⁻¹); σs (m⁻¹) with the density proposal.
+        """
         if not self.sunlit:
             return self.sigma(rhos, beta_s)
-        return self.lighting(rhos, beta_s, beta_t, sun_phase, rt2 + (p - tstar) ** 2,
+        return self.lighting(rhos, beta_s, beta_t, sun_phase, dr.square(radius_after(self.xp, self.R + h0, mu, p)),
                              dr.dot(q, s64) + p * dr.dot(d, s64))
 
     def sample_sun_collision(self, segment, lit, optical, u):
-        """(t, p(t)): the mixture (1 − α)·lit + α·optical, α = ``DEFENSIVE`` (1 where lit is 0
-        everywhere; 0 with the density proposal), optical that of the channel-mean τ̄ and σ̄t. One
-        uniform number picks the component and, rescaled, the distance."""
+        """Sun's collision drawn from the mixture (1 − α)·lit + α·optical, and its pdf.
+
+        α = ``DEFENSIVE`` (1 where lit is 0 everywhere; 0 with the density proposal), optical that of
+        the channel-mean τ̄ and σ̄t. One uniform number picks the component and, rescaled, the distance.
+
+        Parameters
+        ----------
+        segment : Segment
+            The segment's pieces.
+        lit : Exponential
+            The lit proposal (the density proposal's σs·T with ``proposal`` "density").
+        optical : OpticalDepth
+            The channel-mean optical-depth proposal.
+        u : mi.Float64
+            Uniform number in [0, 1).
+
+        Returns
+        -------
+        tuple of mi.Float64
+            (t (m), p(t) (m⁻¹)).
+        """
         if not self.sunlit:
             t = lit.sample(u)
             j, _, f = segment.place(t)
@@ -440,25 +702,66 @@ class FastCore:
         j, _, f = segment.place(t)
         return t, (1.0 - alpha) * lit.pdf(j, f) + alpha * optical.pdfs(j, f, channels=1)[0]
 
-    def collision(self, tstar, rt2, segment, taus, t, beta_s, beta_t):
-        """(t, T_λ(0, t)·σs,λ(t), per-constituent βsc at t): T from the exact τ at t's piece start and
-        Gauss–Legendre over the rest."""
+    def collision(self, h0, mu, segment, taus, t, beta_s, beta_t):
+        """Collision value T_λ(0, t)·σs,λ(t) at distance t of a segment.
+
+        T from the exact τ at t's piece start and Gauss–Legendre over the rest.
+
+        Parameters
+        ----------
+        h0, mu : mi.Float64
+            Start altitude (m) and zenith cosine of the segment.
+        segment : Segment
+            The segment's pieces.
+        taus : list of mi.UnpolarizedSpectrum
+            Optical depths at the piece ends (dimensionless).
+        t : mi.Float64
+            The collision's distance (m).
+        beta_s, beta_t : list of mi.UnpolarizedSpectrum
+            Per-constituent scattering and extinction spectra (m⁻¹ at unit density).
+
+        Returns
+        -------
+        tuple
+            (t (m), T_λ(0, t)·σs,λ(t) (m⁻¹), per-constituent βsc at t (m⁻¹)).
+        """
         j, start, _ = segment.place(t)
-        tau = pick(j, taus[:-1]) + self.depth(tstar, rt2, start, t, beta_t)
-        rhos = self.rhos(self.altitude(tstar, rt2, t))
+        tau = pick(j, taus[:-1]) + self.depth(h0, mu, start, t, beta_t)
+        rhos = self.rhos(self.altitude(h0, mu, t))
         per_constituent = [r * b for r, b in zip(rhos, beta_s)]
         return t, dr.exp(-tau) * sum(per_constituent), per_constituent
 
     # -- the ground ------------------------------------------------------------------
     def split(self, sampler, shapes: bool, ok, ground, t_segment):
-        """(medium, on_surface, 1/q, surface weight): where a segment ends on a lit surface
-        (``ground``: a shape, or the ground sphere if its albedo is not 0), the medium events with
-        probability q = clip(1 − T̄, 0.5, 0.95) (their weights times 1/q), else the surface with
-        weight T/(1 − q), per channel; q = 0 where the medium cannot be sampled. A black ground
-        without shapes keeps the medium estimator and the random stream unchanged."""
+        """Branch between the medium events and a lit surface at a segment's end.
+
+        Where a segment ends on a lit surface (``ground``: a shape, or the ground sphere if its albedo
+        is not 0), the medium events with probability q = clip(1 − T̄, ``MEDIUM_FLOOR``,
+        ``MEDIUM_CEILING``) (their weights times 1/q), else the surface with weight T/(1 − q), per
+        channel; q = 0 where the medium cannot be sampled. A black ground without shapes keeps the
+        medium estimator and the random stream unchanged.
+
+        Parameters
+        ----------
+        sampler : mi.Sampler
+            The sampler (one number where a branch is drawn).
+        shapes : bool
+            Whether the scene has shapes.
+        ok : mi.Bool
+            Where the medium can be sampled.
+        ground : mi.Bool
+            Where the segment ends on a lit surface.
+        t_segment : mi.UnpolarizedSpectrum
+            The segment's transmittance T.
+
+        Returns
+        -------
+        tuple
+            (medium, on_surface, 1/q, surface weight T/(1 − q)).
+        """
         if self.albedo <= 0.0 and not shapes:
             return ok, dr.zeros(mi.Bool, dr.width(ok)), mi.Float(1.0), mi.UnpolarizedSpectrum(0.0)
-        q = dr.clip(1.0 - channel_mean(t_segment), 0.5, 0.95)
+        q = dr.clip(1.0 - channel_mean(t_segment), MEDIUM_FLOOR, MEDIUM_CEILING)
         q = dr.select(ground, dr.select(ok, q, 0.0), 1.0)
         on_ground = ground & (sampler.next_1d() >= q)
         medium = ok & ~on_ground
@@ -466,7 +769,7 @@ class FastCore:
                 mi.UnpolarizedSpectrum(dr.select(on_ground, t_segment / dr.select(q < 1, 1.0 - q, 1.0), 0.0)))
 
     def cosine_direction(self, n, u):
-        """A cosine-weighted unit direction about the unit normal n (float64 frame)."""
+        """Cosine-weighted unit direction about the unit normal n (float64 frame), from u ∈ [0, 1)²."""
         ux, uy = mi.Float64(u.x), mi.Float64(u.y)
         r = dr.sqrt(ux)
         sp, cp = dr.sincos(2 * dr.pi * uy)
@@ -480,13 +783,38 @@ class FastCore:
 
     # -- phase -----------------------------------------------------------------------
     def phase_weights(self, per_constituent):
+        """Lobe weights w_c of the mixture from every constituent's βsc (``MixturePhase.weights_of``)."""
         return self.phase.weights_of(per_constituent, dr.width(per_constituent[0]))
 
     def sample_phase(self, weights, d, hero, sun32, share, u1, u2):
-        """(wo, value/pdf of the hero channel, every channel's pdf of wo): wo from the mixture around
-        the forward direction d, drawn with the hero channel's weights (the density proposal: with
-        the channel-mean weights, the same pdf for every channel). ``share`` of the directions come
-        from the lobe about the sun ``sun32`` (``sun_lobe``)."""
+        """Continuation direction drawn from the mixture around the forward direction d.
+
+        Drawn with the hero channel's weights (the density proposal: with the channel-mean weights,
+        the same pdf for every channel). ``share`` of the directions come from the lobe about the sun
+        ``sun32`` (``sun_lobe``).
+
+        Parameters
+        ----------
+        weights : list of mi.UnpolarizedSpectrum
+            Lobe weights w_c (dimensionless).
+        d : mi.Vector3f
+            Unit direction of travel.
+        hero : mi.UInt32
+            The hero channel per lane.
+        sun32 : mi.Vector3f
+            Unit direction toward the sun.
+        share : mi.Float
+            Share of the directions drawn from the sun lobe, in [0, 1).
+        u1 : mi.Float
+            Uniform number that picks the lobe or the component.
+        u2 : mi.Point2f
+            Uniform numbers of μ and the azimuth.
+
+        Returns
+        -------
+        tuple
+            (wo, value/pdf of the hero channel (dimensionless), every channel's pdf of wo (sr⁻¹)).
+        """
         if not self.sunlit:
             wo, weight, pdf = self.phase.sample_direction(weights, d, u1, u2)
             return wo, weight, mi.UnpolarizedSpectrum(pdf)
@@ -503,21 +831,26 @@ class FastCore:
 
     # -- spectral MIS over the whole path -----------------------------------------------
     def hero_channel(self, sampler, width: int) -> mi.UInt32:
-        """The channel whose proposals draw the whole path, uniform over the channels (always 0, and
-        no random number, with the density proposal, whose pdfs are the same for every channel)."""
+        """Hero channel per lane: the channel whose proposals draw the whole path, uniform over the channels.
+
+        Always 0, and no random number, with the density proposal, whose pdfs are the same for every
+        channel.
+        """
         if not self.sunlit:
             return dr.zeros(mi.UInt32, width)
         n = channel_count()
         return dr.minimum(mi.UInt32(sampler.next_1d() * n), n - 1)
 
     def next_sample(self, sampler) -> mi.Float:
-        """The uniform number of the next collision (none with the density proposal, whose next
-        collision is the sun's)."""
+        """Uniform number of the next collision (none with the density proposal, whose next collision is the sun's)."""
         return sampler.next_1d() if self.sunlit else mi.Float(0.0)
 
     def mis_ratios(self, ratios, active, pdfs, hero):
-        """ρ_λ·p_λ/p_hero where ``active``: ρ_λ = Π_events p_λ/p_hero, each channel's path pdf
-        relative to the hero's (unchanged with the density proposal)."""
+        """Path-pdf ratios ρ_λ·p_λ/p_hero after an event, where ``active``.
+
+        ρ_λ = Π_events p_λ/p_hero is each channel's path pdf relative to the hero's (unchanged with
+        the density proposal); ``pdfs`` are the event's pdfs p_λ of every channel.
+        """
         if not self.sunlit:
             return ratios
         p = channel_of(pdfs, hero)
@@ -525,8 +858,7 @@ class FastCore:
         return mi.UnpolarizedSpectrum(dr.select(ok, ratios * pdfs / dr.select(ok, p, 1.0), ratios))
 
     def mis_weight(self, throughput, ratios):
-        """The path weight f_λ/((1/n)Σ_k p_k) = throughput_λ/mean_k ρ_k (balance heuristic over the
-        channels' proposals)."""
+        """Path weight f_λ/((1/n)Σ_k p_k) = throughput_λ/mean_k ρ_k (balance heuristic over the channels' proposals)."""
         if not self.sunlit:
             return throughput
         mean = channel_mean(ratios)
@@ -538,14 +870,14 @@ class FastCore:
         return mi.Point3f(q - mi.Vector3d(0.0, 0.0, self.r0))
 
     def shape_hit(self, scene, shapes: bool, q, d64, active):
-        """(distance (inf where none), surface interaction) of the first scene shape on the ray."""
+        """(distance (m, inf where none), surface interaction) of the first scene shape on the ray from q along d64."""
         if not shapes:
             return dr.full(mi.Float, dr.inf, dr.width(active)), dr.zeros(mi.SurfaceInteraction3f, dr.width(active))
         si = scene.ray_intersect(mi.Ray3f(self.observer_point(q), mi.Vector3f(d64)), active)
         return dr.select(si.is_valid(), si.t, dr.inf), si
 
     def visible(self, scene, shapes: bool, origin: mi.Point3f, direction: mi.Vector3f, active):
-        """Whether no scene shape blocks the ray (always, without shapes)."""
+        """Whether no scene shape blocks the ray from ``origin`` along ``direction`` (always, without shapes)."""
         if not shapes:
             return mi.Bool(True)
         return ~scene.ray_test(mi.Ray3f(origin, direction), active)
@@ -555,8 +887,11 @@ class FastCore:
         return mi.Vector3d(si.spawn_ray(mi.Vector3f(direction64)).o) + mi.Vector3d(0.0, 0.0, self.r0)
 
     def shape_light(self, shapes: bool, si, d32, sun32, on_shape, value, q):
-        """(value, origin of the sun ray): at a shape hit the BSDF toward the sun (cosine
-        included) and the offset hit point, elsewhere ``value`` and ``q`` unchanged."""
+        """NEE value at a shape hit and the origin of its sun ray: (value, origin).
+
+        At a shape hit the BSDF toward the sun (cosine included) and the offset hit point, elsewhere
+        ``value`` and ``q`` unchanged.
+        """
         if not shapes:
             return value, q
         si.wi = si.to_local(-d32)
@@ -565,8 +900,11 @@ class FastCore:
                 dr.select(on_shape, self.shape_origin(si, mi.Vector3d(sun32)), q))
 
     def shape_bounce(self, shapes: bool, si, u1, u2, on_shape, wo, weight):
-        """(direction, weight, alive): at a shape hit a BSDF sample (its value·cos/pdf), elsewhere
-        ``wo`` and ``weight`` unchanged; dead where the BSDF sample failed."""
+        """Continuation at a shape hit: (direction, weight, alive).
+
+        At a shape hit a BSDF sample (its value·cos/pdf), elsewhere ``wo`` and ``weight`` unchanged;
+        dead where the BSDF sample failed.
+        """
         if not shapes:
             return wo, weight, mi.Bool(True)
         bs, bsdf_weight = si.bsdf().sample(mi.BSDFContext(), si, u1, u2, on_shape)
@@ -575,9 +913,12 @@ class FastCore:
 
     # -- AOVs ------------------------------------------------------------------------------
     def camera_aovs(self, camera, view_t_now, ends, t_end, on_surface, t_seg, view_t, first_depth, surface_scale):
-        """The camera segment's AOV state (its T × irradiance, its length to a surface, the 1/T that
-        turns later contributions into surface radiance where it took the surface branch), set
-        where ``camera``; unchanged (and so dropped from the loop) without AOVs."""
+        """Camera segment's AOV state, set where ``camera``.
+
+        Its T × irradiance, its length to a surface (m), the 1/T that turns later contributions into
+        surface radiance where it took the surface branch; unchanged (and so dropped from the loop)
+        without AOVs.
+        """
         if not self.aovs:
             return view_t, first_depth, surface_scale
         scale = dr.select(on_surface & (t_seg > 0), dr.rcp(t_seg), 0.0)
@@ -597,9 +938,12 @@ class FastCore:
     # -- splitting ---------------------------------------------------------------------
     @staticmethod
     def path_state(where, state: tuple, values: tuple) -> tuple:
-        """The path state (point, incoming direction, throughput, ratios, per-constituent βsc) ``state``
-        with ``values`` where ``where``: saves the camera segment's next collision for its
-        continuations and restores it to start one (``radiance``)."""
+        """Path state ``state`` with ``values`` where ``where``.
+
+        The state is (point, incoming direction, throughput, ratios, per-constituent βsc): this saves
+        the camera segment's next collision for its continuations and restores it to start one
+        (``radiance``).
+        """
         *vectors, constituents = state
         *new_vectors, new_constituents = values
         return (*(dr.select(where, new, old) for new, old in zip(new_vectors, vectors)),
@@ -607,8 +951,10 @@ class FastCore:
 
     # -- diagnostics -------------------------------------------------------------------
     def largest(self, largest: list, kind: int, active, factor) -> list:
-        """``largest`` with entry ``kind`` raised to the largest channel of ``factor`` where ``active``
-        (unchanged, and so dropped from the loop, without diagnostics)."""
+        """Diagnostics ``largest`` with entry ``kind`` raised to the largest channel of ``factor`` where ``active``.
+
+        Unchanged, and so dropped from the loop, without diagnostics.
+        """
         if not self.diagnostics:
             return largest
         largest = list(largest)
@@ -619,7 +965,33 @@ class FastCore:
     # -- the path ----------------------------------------------------------------------
     @dr.syntax
     def radiance(self, scene, sampler, o, d, wavelengths, sun, irradiance, active):
-        """(radiance, spectrum AOVs (``AOVS``), depth) along (o, d) (module docstring)."""
+        """Radiance along camera rays (module docstring).
+
+        Parameters
+        ----------
+        scene : mi.Scene
+            The scene (its shapes; emitters other than the sun are ignored).
+        sampler : mi.Sampler
+            The sampler.
+        o : mi.Point3f
+            Ray origins in the observer frame (m).
+        d : mi.Vector3f
+            Unit ray directions.
+        wavelengths : Mitsuba wavelengths
+            The lanes' wavelengths (nm; ignored in RGB variants).
+        sun : mi.Vector3f
+            Unit direction toward the sun.
+        irradiance : mi.UnpolarizedSpectrum
+            The sun's irradiance (W m⁻² nm⁻¹ in spectral variants; the emitter's unit).
+        active : mi.Bool
+            Active lanes.
+
+        Returns
+        -------
+        tuple
+            (radiance, in the irradiance's unit per sr; the spectrum AOVs of ``AOVS``; the camera
+            segment's length to the first surface (m, inf if none)).
+        """
         beta_s, beta_t = self.betas(wavelengths)
         shapes = len(scene.shapes()) > 0
         width = dr.width(active)
@@ -739,16 +1111,33 @@ AOVS = ("order1", "order2", "order3", "transmittance", "surface", "inscatter")
 
 
 def aov_names() -> list[str]:
-    """The film channels of the AOVs: R, G, B in rgb variants; X, Y, Z (Mitsuba's relative XYZ,
-    as the film's own channels) in spectral variants."""
+    """Film channels of the AOVs, then ``depth.Z``.
+
+    R, G, B in rgb variants; X, Y, Z (Mitsuba's relative XYZ, as the film's own channels) in spectral variants.
+    """
     components = "XYZ" if mi.is_spectral else "RGB"
     return [f"{name}.{c}" for name in AOVS for c in components] + ["depth.Z"]
 
 
 def film_channels(value: mi.UnpolarizedSpectrum, wavelengths) -> list[mi.Float]:
-    """The three film channels of a spectrum AOV. Spectral: XYZ of value × 1/p(λ), p the density
-    the sky sensors sample wavelengths with (``sample_rgb_spectrum``), which is the weight the
-    film applies to the radiance itself, so an AOV and R, G, B add up alike."""
+    """Three film channels of a spectrum AOV.
+
+    Spectral: XYZ of value × 1/p(λ), p the density the sky sensors sample wavelengths with
+    (``sample_rgb_spectrum``), which is the weight the film applies to the radiance itself, so an AOV
+    and R, G, B add up alike.
+
+    Parameters
+    ----------
+    value : mi.UnpolarizedSpectrum
+        The AOV's spectrum.
+    wavelengths : Mitsuba wavelengths
+        The lanes' wavelengths (nm; ignored in RGB variants).
+
+    Returns
+    -------
+    list of mi.Float
+        R, G, B (rgb variants) or X, Y, Z (spectral variants).
+    """
     if not mi.is_spectral:
         return [value[0], value[1], value[2]]
     pdf = mi.pdf_rgb_spectrum(wavelengths)
@@ -766,6 +1155,7 @@ def sun_of(scene):
 
 @cache
 def _integrator_class(variant: str) -> type:
+    """Integrator class subclassing the current variant's ``mi.SamplingIntegrator``; ``variant`` keys the cache."""
 
     class FastIntegrator(mi.SamplingIntegrator):
         """Collision-forced single/multiple scattering with sun NEE (see ``plugins.fast``)."""
@@ -778,6 +1168,7 @@ def _integrator_class(variant: str) -> type:
                                  int(props.get("split", 0)))
 
         def sample(self, scene, sampler, ray, medium=None, active=True):
+            """(radiance, valid, AOV channels) along the camera ray (``FastCore.radiance``); 0 without a sun."""
             sun = sun_of(scene)
             width = dr.width(ray.o)
             if sun is None:
@@ -794,9 +1185,11 @@ def _integrator_class(variant: str) -> type:
             return mi.Spectrum(L), mi.Bool(True), channels + [first_depth]
 
         def aov_names(self):
+            """The AOV channel names (``aov_names``), none without ``aovs``."""
             return aov_names() if self.core.aovs else []
 
         def to_string(self):
+            """Mitsuba's description of the integrator."""
             return (f"FastIntegrator[max_depth={self.core.max_depth}, rr_depth={self.core.rr_depth}, "
                     f"ground_albedo={self.core.albedo}, split={self.core.split_count}]")
 
@@ -804,6 +1197,7 @@ def _integrator_class(variant: str) -> type:
 
 
 def integrator_class() -> type:
+    """The ``FastIntegrator`` class of Mitsuba's current variant."""
     return _integrator_class(mi.variant())
 
 

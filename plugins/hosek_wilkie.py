@@ -33,7 +33,7 @@ How a Case is evaluated (``HosekWilkie.sky_radiance``):
   does, and it is zero above 720 nm (for a flat spectrum that loses 0.014 % of
   Y and 0.04 % of X, less for a blue sky). Why not Mitsuba's ``hdrfilm`` XYZ
   directly: it samples the wavelengths by Monte Carlo, ≈ 1 % standard error in
-  X and Z at 512 samples per pixel and 0.06 % at 131072 (measured), where the
+  X and Z at 512 samples per pixel and 0.06 % at 131072, where the
   node renders are exact with one. ``use_mode("spectral")`` is called at the start of each evaluation
   and the variant that was current before is restored afterwards.
 - Units. ``sunsky``'s spectral radiance is in W m⁻² sr⁻¹ nm⁻¹ (Mitsuba's
@@ -86,11 +86,9 @@ How a Case is evaluated (``HosekWilkie.sky_radiance``):
   observer). Per pixel: NaN directions give NaN, and so do directions below the
   horizon, where ``sunsky`` returns 0 for lack of a model.
 
-Timings (llvm variants, a 2-core machine): rgb mode renders 4 nodes (440, 520, 560, 680 nm),
-spectral mode 10 (360–720 nm). With Dr.Jit's kernel cache warm, a few directions take
-0.04 s (rgb) / 0.15 s (spectral); 32768 directions 1.7 s / 3.2 s, mostly the sensor
-parsing its directions string once per node (≈ 0.34 s) and writing it (0.4 s). A film
-width not seen before compiles one kernel per node (≈ 0.3 s each), once per machine.
+Cost: rgb mode renders 4 nodes (440, 520, 560, 680 nm), spectral mode 10 (360–720 nm); a film
+width not seen before compiles one kernel per node, once per machine (Dr.Jit's kernel cache).
+The timings are in ``benchmarks/README.md``.
 """
 
 from __future__ import annotations
@@ -121,6 +119,7 @@ SOLAR_RADIUS_M = 6.957e8
 """Nominal solar radius (IAU 2015 Resolution B3), m."""
 
 ASTRONOMICAL_UNIT_M = 1.495978707e11
+"""The astronomical unit (IAU 2012 Resolution B2), m."""
 
 SUN_SOLID_ANGLE = 2.0 * math.pi * (1.0 - math.sqrt(1.0 - (SOLAR_RADIUS_M / ASTRONOMICAL_UNIT_M) ** 2))
 """Solid angle of the solar disc at 1 au, sr (6.794e-5: angular diameter 0.533°)."""
@@ -132,13 +131,25 @@ SMOOTHING_NM = 40.0
 """Half-width (nm) of the triangle that smooths ASTM G173 for the rgb divisor (the node spacing)."""
 
 TURBIDITY_RANGE = (1.0, 10.0)
+"""Turbidities the datasets cover; outside is ``NotCovered`` (no clamping)."""
+
 EARTH_RADIUS_RANGE_M = (6.30e6, 6.45e6)
+"""Ground radii (m) taken as Earth's: the model describes Earth's sky only."""
+
 RAYLEIGH_DEPTH_RANGE = (0.07, 0.14)
+"""Vertical Rayleigh optical depths at 550 nm taken as Earth's air (the Earth presets have 0.092–0.108)."""
+
 MAX_OBSERVER_ALTITUDE_M = 1000.0
+"""Highest observer altitude (m) covered: the model is for an observer on the ground."""
+
 SUNS = ("astm-g173", "hosek-wilkie")
+"""The two ways to meet our units (``HosekWilkie.sun``, module docstring)."""
 
 INTEGRATOR = {"type": "path", "max_depth": 1}
+"""A camera ray escapes and returns the emitter's radiance."""
+
 SPP = 1
+"""Samples per pixel: the emitter is analytic and every sample of a pixel has the same direction, so one is exact."""
 
 DESCRIPTION = (
     "Hosek & Wilkie 2012 (L. Hošek, A. Wilkie, 'An Analytic Model for Full Spectral Sky-Dome "
@@ -154,15 +165,41 @@ DESCRIPTION = (
 # --- the model's sun and ours --------------------------------------------------------------------
 
 def hosek_solar_irradiance(wavelength_nm: Any) -> np.ndarray:
-    """Extraterrestrial solar irradiance (W m⁻² nm⁻¹) of Hosek & Wilkie's simulation:
-    :data:`SOLAR_RADIANCE` · :data:`SUN_SOLID_ANGLE`, linear between the nodes, 0 outside 320–720 nm."""
+    """Extraterrestrial solar irradiance of Hosek & Wilkie's simulation.
+
+    :data:`SOLAR_RADIANCE` · :data:`SUN_SOLID_ANGLE`, linear between the nodes, 0 outside 320–720 nm.
+
+    Parameters
+    ----------
+    wavelength_nm : array_like
+        Wavelengths (nm), any shape.
+
+    Returns
+    -------
+    numpy.ndarray
+        Irradiance (W m⁻² nm⁻¹), the shape of ``wavelength_nm``.
+    """
     return np.interp(np.asarray(wavelength_nm, dtype=float), NODES_NM, SOLAR_RADIANCE,
                      left=0.0, right=0.0) * SUN_SOLID_ANGLE
 
 
 def smoothed_solar_irradiance(wavelength_nm: Any, half_width_nm: float = SMOOTHING_NM) -> np.ndarray:
-    """ASTM G173 irradiance (W m⁻² nm⁻¹) averaged with the triangle of half-width ``half_width_nm``
-    centred on each wavelength (1 nm bands, each weighted by the triangle at its centre)."""
+    """ASTM G173 irradiance averaged with a triangle centred on each wavelength.
+
+    1 nm bands, each weighted by the triangle at its centre.
+
+    Parameters
+    ----------
+    wavelength_nm : array_like
+        Wavelengths (nm), scalar or shape (N,).
+    half_width_nm : float
+        Half-width of the triangle (nm), default :data:`SMOOTHING_NM`.
+
+    Returns
+    -------
+    numpy.ndarray
+        Smoothed irradiance (W m⁻² nm⁻¹), shape (N,) (1 for a scalar).
+    """
     wavelengths = np.atleast_1d(np.asarray(wavelength_nm, dtype=float))
     n = int(round(half_width_nm))
     offsets = np.arange(-n, n) + 0.5
@@ -171,7 +208,18 @@ def smoothed_solar_irradiance(wavelength_nm: Any, half_width_nm: float = SMOOTHI
 
 
 def interpolation_matrix(wavelength_nm: Any) -> np.ndarray:
-    """(nλ, 11) weights of the nodes in ``sunsky``'s linear interpolation; 0 outside 320–720 nm."""
+    """Weights of the nodes in ``sunsky``'s linear interpolation.
+
+    Parameters
+    ----------
+    wavelength_nm : array_like
+        Wavelengths (nm), scalar or shape (nλ,).
+
+    Returns
+    -------
+    numpy.ndarray
+        Weights (dimensionless), shape (nλ, 11); rows 0 outside 320–720 nm.
+    """
     wavelengths = np.atleast_1d(np.asarray(wavelength_nm, dtype=float))
     eye = np.eye(len(NODES_NM))
     return np.stack([np.interp(wavelengths, NODES_NM, eye[k], left=0.0, right=0.0)
@@ -187,6 +235,24 @@ def turbidity(atmosphere: Any, observer_altitude: float = 0.0) -> float:
     of its ``TurbidityAerosol`` if that is its only haze (all with one T), otherwise
     (τ_m + τ_h)/τ_m at 550 nm. Also checks that the planet is Earth-like (ground radius, Rayleigh
     optical depth above the observer).
+
+    Parameters
+    ----------
+    atmosphere : Atmosphere
+        The atmosphere.
+    observer_altitude : float
+        Observer altitude above the ground (m).
+
+    Returns
+    -------
+    float
+        T, dimensionless, in :data:`TURBIDITY_RANGE`.
+
+    Raises
+    ------
+    NotCovered
+        If the planet is not Earth-like (:data:`EARTH_RADIUS_RANGE_M`, no Rayleigh constituent,
+        :data:`RAYLEIGH_DEPTH_RANGE`) or T lies outside :data:`TURBIDITY_RANGE`.
     """
     low, high = EARTH_RADIUS_RANGE_M
     require(NAME, low <= atmosphere.ground_radius <= high,
@@ -206,7 +272,24 @@ def turbidity(atmosphere: Any, observer_altitude: float = 0.0) -> float:
 
 
 def sunsky_dict(case: Any) -> dict[str, Any]:
-    """The ``sunsky`` emitter of a Case: its sky only (``sun_scale`` 0), in the observer frame."""
+    """The ``sunsky`` emitter of a Case: its sky only (``sun_scale`` 0), in the observer frame.
+
+    Parameters
+    ----------
+    case : Case
+        The Case (sun direction and elevation, observer altitude (m), atmosphere).
+
+    Returns
+    -------
+    dict
+        The emitter's Mitsuba dictionary (turbidity from :func:`turbidity`, albedo the ground's).
+
+    Raises
+    ------
+    NotCovered
+        If the sun is at or below the horizon, the observer above :data:`MAX_OBSERVER_ALTITUDE_M`,
+        or :func:`turbidity` does not cover the atmosphere.
+    """
     require(NAME, case.sun_elevation > 0.0,
             f"sun elevation {math.degrees(case.sun_elevation):.2f} deg: the model is zero with the sun "
             "at or below the horizon")
@@ -224,6 +307,7 @@ class _SpectralVariant:
     """``use_mode("spectral")`` for a block; the previous variant (and our plugins) restored after."""
 
     def __enter__(self):
+        """Remember the current variant and switch to the spectral one."""
         import mitsuba as mi
 
         from skyref.plugins import use_mode
@@ -232,6 +316,7 @@ class _SpectralVariant:
         use_mode("spectral")
 
     def __exit__(self, *exc):
+        """Restore the previous variant (with our plugins when it is one of ``VARIANTS``)."""
         import mitsuba as mi
 
         from skyref.plugins import VARIANTS, use_mode
@@ -246,9 +331,25 @@ class _SpectralVariant:
 
 
 def render_nodes(emitter: dict[str, Any], directions: np.ndarray, nodes_nm: Any) -> np.ndarray:
-    """Spectral radiance (W m⁻² sr⁻¹ nm⁻¹), shape (N, len(nodes_nm)), of ``emitter`` (a Mitsuba
-    dict) seen along unit ``directions`` (N, 3), rendered at each wavelength through the
-    ``skyref_directions`` sensor and a one-band ``specfilm`` [λ − BAND_NM, λ] (module docstring)."""
+    """Spectral radiance of an emitter along directions, rendered at each wavelength.
+
+    Rendered through the ``skyref_directions`` sensor and a one-band ``specfilm``
+    [λ − BAND_NM, λ] (module docstring), in Mitsuba's spectral variant.
+
+    Parameters
+    ----------
+    emitter : dict
+        The emitter's Mitsuba dictionary.
+    directions : numpy.ndarray
+        Unit directions in the observer frame, shape (N, 3).
+    nodes_nm : array_like
+        Wavelengths (nm) to render, shape (K,).
+
+    Returns
+    -------
+    numpy.ndarray
+        Spectral radiance (W m⁻² sr⁻¹ nm⁻¹), shape (N, K).
+    """
     directions = np.asarray(directions, dtype=float)
     nodes = [float(w) for w in np.atleast_1d(nodes_nm)]
     if len(directions) == 0 or not nodes:
@@ -278,10 +379,31 @@ def render_nodes(emitter: dict[str, Any], directions: np.ndarray, nodes_nm: Any)
 
 def node_radiance(case: Any, directions: np.ndarray, wavelength_nm: Any,
                   emitter: dict[str, Any] | None = None) -> np.ndarray:
-    """``sunsky``'s spectral radiance (W m⁻² sr⁻¹ nm⁻¹) at :data:`NODES_NM`, shape (N, 11), of a
-    Case's sky along unit upper-hemisphere ``directions`` (N, 3); only the nodes that
-    ``wavelength_nm`` interpolates from are rendered, the others are 0. ``emitter``: the
-    Case's ``sunsky_dict`` if already made."""
+    """``sunsky``'s spectral radiance at :data:`NODES_NM` of a Case's sky along directions.
+
+    Only the nodes that ``wavelength_nm`` interpolates from are rendered, the others are 0.
+
+    Parameters
+    ----------
+    case : Case
+        The Case.
+    directions : numpy.ndarray
+        Unit upper-hemisphere directions in the observer frame, shape (N, 3).
+    wavelength_nm : array_like
+        Wavelengths (nm) the radiance will be interpolated at.
+    emitter : dict, optional
+        The Case's ``sunsky_dict`` if already made.
+
+    Returns
+    -------
+    numpy.ndarray
+        Spectral radiance (W m⁻² sr⁻¹ nm⁻¹), shape (N, 11).
+
+    Raises
+    ------
+    NotCovered
+        If ``sunsky_dict`` does not cover the Case (``emitter`` not given).
+    """
     emitter = sunsky_dict(case) if emitter is None else emitter
     needed = np.flatnonzero(np.any(interpolation_matrix(wavelength_nm) != 0.0, axis=0))
     nodes = np.zeros((len(directions), len(NODES_NM)))
@@ -305,12 +427,31 @@ class HosekWilkie:
     capabilities: frozenset = frozenset({SKY})
 
     def __post_init__(self):
+        """Check ``sun``: InputError unless it is one of :data:`SUNS`."""
         if self.sun not in SUNS:
             raise InputError("sun", self.sun, f"must be one of {', '.join(SUNS)}")
 
     def sky_radiance(self, case: Any, directions: Any) -> np.ndarray:
-        """Radiance (..., 3) in the Case's mode units along ``directions`` (..., 3); NaN for NaN
-        directions and for directions below the horizon. NotCovered: see the module docstring."""
+        """Sky radiance in the Case's mode units along directions.
+
+        Parameters
+        ----------
+        case : Case
+            The Case.
+        directions : array_like
+            Directions in the observer frame, shape (..., 3).
+
+        Returns
+        -------
+        numpy.ndarray
+            Radiance in the Case's mode units, shape (..., 3); NaN for NaN directions and for
+            directions below the horizon.
+
+        Raises
+        ------
+        NotCovered
+            If the model does not cover the Case (module docstring), before anything is rendered.
+        """
         unit = unit_directions(directions)
         emitter = sunsky_dict(case)  # NotCovered before anything is rendered
         flat = unit.reshape(-1, 3)

@@ -12,9 +12,10 @@ Makefile uses it to decide whether to install ``libllvm19``).
 
 import sys
 
-#: Oldest LLVM major version Dr.Jit 1.5 works with here. 15 aborts (measured on
-#: Debian 12); 19 is what the set-up installs and the tests run on.
+#: Oldest LLVM major version accepted for Dr.Jit 1.5: 15 (Debian 12's default) aborts on the first
+#: kernel; 19 is what the set-up installs and the tests run on.
 MINIMUM_LLVM_MAJOR = 16
+#: What to do about a missing or too old LLVM, ending every error message.
 INSTALL_HINT = "install LLVM 19 (Debian/Ubuntu: apt-get install libllvm19) or set DRJIT_LIBLLVM_PATH"
 
 
@@ -23,7 +24,13 @@ class LLVMError(RuntimeError):
 
 
 def llvm_version() -> tuple[int, int, int] | None:
-    """The version of the libLLVM Dr.Jit loaded, or None when it found none."""
+    """Version of the libLLVM Dr.Jit loaded.
+
+    Returns
+    -------
+    tuple of int or None
+        (major, minor, patch), or None when Dr.Jit found no LLVM library.
+    """
     import drjit as dr
 
     if not dr.has_backend(dr.JitBackend.LLVM):
@@ -32,7 +39,18 @@ def llvm_version() -> tuple[int, int, int] | None:
 
 
 def problem(version: tuple[int, int, int] | None) -> str | None:
-    """A one-line description of what is wrong with this LLVM version, or None if it is fine."""
+    """One-line description of what is wrong with an LLVM version for Dr.Jit.
+
+    Parameters
+    ----------
+    version : tuple of int or None
+        (major, minor, patch) as ``llvm_version`` returns it; None: no library found.
+
+    Returns
+    -------
+    str or None
+        The description with the install hint, or None if the version is fine.
+    """
     if version is None:
         return f"Dr.Jit found no LLVM library; {INSTALL_HINT}"
     if version[0] < MINIMUM_LLVM_MAJOR:
@@ -43,13 +61,26 @@ def problem(version: tuple[int, int, int] | None) -> str | None:
 
 
 def require_llvm() -> None:
-    """Raise LLVMError with a one-line message unless Dr.Jit's LLVM backend is usable."""
+    """Check that Dr.Jit's LLVM backend is usable, before the first kernel is compiled.
+
+    Raises
+    ------
+    LLVMError
+        With a one-line message, if Dr.Jit found no LLVM or one older than ``MINIMUM_LLVM_MAJOR``.
+    """
     message = problem(llvm_version())
     if message:
         raise LLVMError(message)
 
 
 def main() -> int:
+    """Print the verdict on Dr.Jit's LLVM backend (``python -m skyref.plugins.llvm``).
+
+    Returns
+    -------
+    int
+        The exit status: 0 when the backend is usable, 1 otherwise.
+    """
     message = problem(llvm_version())
     print(message or "Dr.Jit LLVM backend: LLVM " + ".".join(map(str, llvm_version())))
     return 1 if message else 0

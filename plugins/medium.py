@@ -16,7 +16,7 @@ Mitsuba dictionary (XML takes the same names)::
                "atmosphere": ..., "observer_altitude": 2.0}}
 
 Works with ``volpath`` and ``volpathmis`` (the latter's spectral MIS matters for
-chromatic extinction; DESIGN.md).
+chromatic extinction: it is the fair stock baseline there, README, "stock" integrators).
 """
 
 from __future__ import annotations
@@ -35,15 +35,31 @@ TOP_MARGIN = 1e-5
 
 
 def top_segment(atmosphere: JitAtmosphere, ray: mi.Ray3f) -> tuple[mi.Bool, mi.Float, mi.Float]:
-    """(hit, 0, t_exit) of a ray with a sphere slightly larger than the top of the atmosphere,
-    computed in float64 with c = |q|² − R² = (h(o) − H)(|q| + R) free of cancellation.
+    """Segment of a ray inside a sphere slightly larger than the top of the atmosphere.
+
+    Computed in float64 with c = |q|² − R² = (h(o) − H)(|q| + R) free of cancellation, q the ray
+    origin relative to the planet centre, R and H the enlarged sphere's radius and altitude
+    (``TOP_MARGIN``).
 
     The start is never clipped (mint = 0): Mitsuba's Medium.transmittance_eval_pdf uses
     t = min(mei.t, si.t) − mint without clamping, so a surface met before mint (the float32
     top sphere re-hit just after entry, which happens for most entering rays) gives
     tr = pdf = exp(+majorant·(mint − si.t)) > 1 per channel, harmless for a grey majorant but a
     chromatic bias in volpathmis's spectral MIS. The exit uses the enlarged sphere so that
-    maxt ≥ the shape's exit (else the sampled pass probability would not match tr)."""
+    maxt ≥ the shape's exit (else the sampled pass probability would not match tr).
+
+    Parameters
+    ----------
+    atmosphere : JitAtmosphere
+        The atmosphere (its top radius and the observer's r0).
+    ray : mi.Ray3f
+        Rays in the observer-local frame (m).
+
+    Returns
+    -------
+    tuple of (mi.Bool, mi.Float, mi.Float)
+        (hit, mint, maxt): where hit, mint = 0 and maxt the far crossing (m); elsewhere inf and −inf.
+    """
     margin = TOP_MARGIN * atmosphere.atmosphere.top_radius
     r_top = atmosphere.atmosphere.top_radius + margin
     height = atmosphere.atmosphere.thickness + margin
@@ -75,12 +91,15 @@ def _medium_class(variant: str) -> type:
             self.m_has_spectral_extinction = True
 
         def intersect_aabb(self, ray: mi.Ray3f):
+            """(hit, mint, maxt) of the ray with the medium's bounding sphere (``top_segment``)."""
             return top_segment(self.atmosphere, ray)
 
         def get_majorant(self, mei: mi.MediumInteraction3f, active: mi.Bool = True):
+            """The constant majorant Σ_c max_h ρ_c · βex,c(λ) (m⁻¹)."""
             return self.atmosphere.majorant(mei.wavelengths)
 
         def get_scattering_coefficients(self, mei: mi.MediumInteraction3f, active: mi.Bool = True):
+            """(σs, σn, σt) at ``mei.p`` (m⁻¹), σn = majorant − σt."""
             sigma_s, sigma_t = self.atmosphere.coefficients(mei.p, mei.wavelengths)
             sigma_n = self.get_majorant(mei, active) - sigma_t
             zero = dr.zeros(mi.UnpolarizedSpectrum)
@@ -88,6 +107,7 @@ def _medium_class(variant: str) -> type:
                     dr.select(active, sigma_t, zero))
 
         def to_string(self) -> str:
+            """Mitsuba's description of the medium."""
             return f"AtmosphereMedium[{self.atmosphere.atmosphere.name}]"
 
     return AtmosphereMedium

@@ -2,7 +2,7 @@
 
 Light scattered at a point p of the atmosphere follows the mixture of the
 constituents' phase functions weighted by their local share of the scattering
-coefficient (seed Eq. 8 applied to the in-scattering integral, Eq. 14–16):
+coefficient (Hoffman & Preetham 2002, Eq. 8 applied to the in-scattering integral, Eq. 14–16):
 
     Φ(λ, p, μ) = Σ_c w_c(λ, p) Φ_c(μ),   w_c(λ, p) = βsc,c(p, λ) / Σ_k βsc,k(p, λ),
 
@@ -59,7 +59,7 @@ import numpy as np
 
 from skyref.atmosphere.arrays import drjit_namespace
 from skyref.atmosphere.atmosphere import Atmosphere
-from skyref.atmosphere.phase import IsotropicPhase, PhaseFunction, TabulatedPhase
+from skyref.atmosphere.phase import IsotropicPhase, PhaseFunction
 from skyref.atmosphere.spectrum import RGB_WAVELENGTHS
 from skyref.errors import InputError
 from skyref.plugins.jit_atmosphere import TABLE_WAVELENGTHS, JitAtmosphere, atmosphere_property
@@ -69,7 +69,20 @@ PLUGIN = "skyref_atmosphere_phase"
 
 
 def phase_dict(atmosphere: Atmosphere, observer_altitude: float = 0.0) -> dict:
-    """The Mitsuba dictionary of the mixture phase function of ``atmosphere``."""
+    """Mitsuba dictionary of the mixture phase function of an atmosphere.
+
+    Parameters
+    ----------
+    atmosphere : Atmosphere
+        The atmosphere.
+    observer_altitude : float
+        Observer altitude above the ground (m), ≥ 0.
+
+    Returns
+    -------
+    dict
+        ``{"type": "skyref_atmosphere_phase", "atmosphere": JSON string, "observer_altitude": m}``.
+    """
     return {"type": PLUGIN, "atmosphere": atmosphere_property(atmosphere),
             "observer_altitude": float(observer_altitude)}
 
@@ -83,7 +96,8 @@ class JitLobe:
     """A phase function of ``skyref.atmosphere.phase`` in Dr.Jit (float32 in, float32 out).
 
     ``value(μ)`` is Φ(μ) and ``pdf(μ)`` the pdf of ``cosine`` (both sr⁻¹, per steradian
-    of wo); ``cosine(u)`` maps u ∈ [0, 1) to μ exactly as the numpy ``sample(u)`` does."""
+    of wo); ``cosine(u)`` maps u ∈ [0, 1) to μ exactly as the numpy ``sample(u)`` does.
+    """
 
     value: Callable[[mi.Float], mi.Float]
     pdf: Callable[[mi.Float], mi.Float]
@@ -91,54 +105,25 @@ class JitLobe:
     isotropic: bool = False
 
 
-class JitTable:
-    """A ``TabulatedPhase`` in Dr.Jit: nodes μ_i (ascending), Φ_i and the CDF over μ at
-    the nodes as float64 tables, so that closely spaced forward nodes (cos θ ≈ 1) keep
-    their spacing; arithmetic is float64 and the results are rounded to float32."""
-
-    def __init__(self, phase: TabulatedPhase):
-        nodes, phi, cdf = phase._table
-        self.size = len(nodes)
-        self.nodes, self.phi, self.cdf = (mi.Float64(np.asarray(a, dtype=np.float64)) for a in (nodes, phi, cdf))
-        self.total = float(cdf[-1])
-
-    def _gather(self, table: mi.Float64, i: mi.UInt32) -> mi.Float64:
-        return dr.gather(mi.Float64, table, i)
-
-    def value(self, mu: mi.Float) -> mi.Float:
-        """Φ(μ), linear in μ between the nodes (``np.interp``), sr⁻¹."""
-        x = dr.clip(mi.Float64(mu), -1.0, 1.0)
-        i = mi.math.find_interval(self.size, lambda k: self._gather(self.nodes, k) <= x)
-        m0, m1 = self._gather(self.nodes, i), self._gather(self.nodes, i + 1)
-        p0, p1 = self._gather(self.phi, i), self._gather(self.phi, i + 1)
-        t = dr.clip((x - m0) / (m1 - m0), 0.0, 1.0)
-        return mi.Float(dr.fma(t, p1 - p0, p0))
-
-    def cosine(self, u: mi.Float) -> mi.Float:
-        """μ by exact inversion of the piecewise-quadratic CDF: in the segment holding the
-        mass s above node μ_i, x = μ − μ_i = 2s/(a + √(a² + 2cs)) (a = 2πΦ_i, c the slope)."""
-        target = mi.Float64(u) * self.total
-        i = mi.math.find_interval(self.size, lambda k: self._gather(self.cdf, k) <= target)
-        m0, m1 = self._gather(self.nodes, i), self._gather(self.nodes, i + 1)
-        p0, p1 = self._gather(self.phi, i), self._gather(self.phi, i + 1)
-        width = m1 - m0
-        a, c = 2 * np.pi * p0, 2 * np.pi * (p1 - p0) / width
-        s = target - self._gather(self.cdf, i)
-        denominator = a + dr.sqrt(dr.maximum(a * a + 2 * c * s, 0.0))
-        x = dr.select(denominator > 0, 2 * s / dr.select(denominator > 0, denominator, 1.0), 0.0)
-        return mi.Float(m0 + dr.clip(x, 0.0, width))
-
-
 def jit_lobe(phase: PhaseFunction) -> JitLobe:
-    """The Dr.Jit form of a phase function of ``skyref.atmosphere.phase``: its own kernels
-    (``value``, ``sampling_pdf``, ``cosine``) in the Dr.Jit namespace; a ``TabulatedPhase``
-    through ``JitTable``."""
-    if isinstance(phase, TabulatedPhase):
-        table = JitTable(phase)
-        return JitLobe(table.value, table.value, table.cosine)
+    """Dr.Jit form of a phase function of ``skyref.atmosphere.phase``.
+
+    Its own kernels (``value``, ``sampling_pdf``, ``cosine``) in the Dr.Jit namespace, rounded to
+    float32 (a ``TabulatedPhase`` computes in float64).
+
+    Parameters
+    ----------
+    phase : PhaseFunction
+        The phase function.
+
+    Returns
+    -------
+    JitLobe
+        Its value, pdf (sr⁻¹) and inversion u → μ in Dr.Jit.
+    """
     xp = drjit_namespace()
-    return JitLobe(lambda mu: phase.value(xp, mu), lambda mu: phase.sampling_pdf(xp, mu),
-                   lambda u: phase.cosine(xp, u), isotropic=phase.isotropic)
+    return JitLobe(lambda mu: mi.Float(phase.value(xp, mu)), lambda mu: mi.Float(phase.sampling_pdf(xp, mu)),
+                   lambda u: mi.Float(phase.cosine(xp, u)), isotropic=phase.isotropic)
 
 
 # ---------------------------------------------------------------------------
@@ -146,17 +131,31 @@ def jit_lobe(phase: PhaseFunction) -> JitLobe:
 # ---------------------------------------------------------------------------
 
 def channel_count() -> int:
+    """Number of channels of the current variant's spectra (3 in RGB, 4 sampled wavelengths in spectral)."""
     return dr.size_v(mi.UnpolarizedSpectrum)
 
 
 def channel_mean(spectrum: mi.UnpolarizedSpectrum) -> mi.Float:
-    """The mean over the channels (R, G, B or the sampled wavelengths)."""
+    """Mean of a spectrum over its channels (R, G, B or the sampled wavelengths), per lane."""
     n = channel_count()
     return sum(spectrum[k] for k in range(n)) / n
 
 
 def channel_of(spectrum: mi.UnpolarizedSpectrum, channel: mi.UInt32) -> mi.Float:
-    """Each lane's component ``channel`` of a spectrum."""
+    """Component of a spectrum in each lane's channel.
+
+    Parameters
+    ----------
+    spectrum : mi.UnpolarizedSpectrum
+        The spectrum.
+    channel : mi.UInt32
+        Channel per lane, in [0, ``channel_count()``) (the last where past the end).
+
+    Returns
+    -------
+    mi.Float
+        spectrum[channel] per lane.
+    """
     value = spectrum[channel_count() - 1]
     for k in range(channel_count() - 2, -1, -1):
         value = dr.select(channel == k, spectrum[k], value)
@@ -164,13 +163,29 @@ def channel_of(spectrum: mi.UnpolarizedSpectrum, channel: mi.UInt32) -> mi.Float
 
 
 def _scatters(coefficient) -> bool:
+    """Whether a scattering coefficient is non-zero at any wavelength of the spectral table or the rgb mode."""
     wavelengths = np.concatenate([TABLE_WAVELENGTHS, RGB_WAVELENGTHS])
     return bool(np.any(np.asarray(coefficient(wavelengths)) != 0))
 
 
 def scattering_constituents(atmosphere: Atmosphere) -> list[int]:
-    """Indices of the constituents that have a phase function (InputError for one that
-    scatters without a phase function)."""
+    """Indices of an atmosphere's constituents that have a phase function.
+
+    Parameters
+    ----------
+    atmosphere : Atmosphere
+        The atmosphere.
+
+    Returns
+    -------
+    list of int
+        Indices into ``atmosphere.constituents``, ascending.
+
+    Raises
+    ------
+    InputError
+        If a constituent scatters without a phase function.
+    """
     indices = []
     for i, c in enumerate(atmosphere.constituents):
         if c.phase is not None:
@@ -194,11 +209,36 @@ class MixturePhase:
         self.lobes = [jit_lobe(phase) for phase in phases]
 
     def weights(self, mei: mi.MediumInteraction3f) -> list[mi.UnpolarizedSpectrum]:
-        """w_c(λ, p) = βsc,c/Σ_k βsc,k for each lobe (dimensionless), 1/n where Σ_k βsc,k = 0."""
+        """Lobe weights w_c(λ, p) = βsc,c/Σ_k βsc,k at a medium interaction.
+
+        Parameters
+        ----------
+        mei : mi.MediumInteraction3f
+            The interaction (``p`` in the observer-local frame, m; ``wavelengths``, nm).
+
+        Returns
+        -------
+        list of mi.UnpolarizedSpectrum
+            w_c for each lobe, dimensionless; 1/n where Σ_k βsc,k = 0.
+        """
         return self.weights_of(self.atmosphere.scattering_coefficients(mei.p, mei.wavelengths), dr.width(mei.p))
 
     def weights_of(self, per_constituent: list[mi.UnpolarizedSpectrum], width: int) -> list[mi.UnpolarizedSpectrum]:
-        """The lobe weights from every constituent's local βsc (``JitAtmosphere.scattering_coefficients``)."""
+        """Lobe weights w_c from every constituent's local βsc.
+
+        Parameters
+        ----------
+        per_constituent : list of mi.UnpolarizedSpectrum
+            βsc,c of every constituent (m⁻¹, ``JitAtmosphere.scattering_coefficients``).
+        width : int
+            Number of lanes.
+
+        Returns
+        -------
+        list of mi.UnpolarizedSpectrum
+            w_c for each lobe, dimensionless; 1/n where Σ_k βsc,k = 0 (1 for the isotropic lobe of
+            an atmosphere without scattering constituents).
+        """
         n = len(self.lobes)
         if not self.indices:
             return [dr.full(mi.UnpolarizedSpectrum, 1.0, width)]
@@ -209,23 +249,57 @@ class MixturePhase:
         return [dr.select(positive, beta / safe_total, 1.0 / n) for beta in betas]
 
     def mixture(self, weights, mu: mi.Float) -> tuple[mi.UnpolarizedSpectrum, mi.Float]:
-        """(Σ_c w_c Φ_c(μ), Σ_c w̄_c pdf_c(μ)), sr⁻¹."""
+        """Mixture value and its sampling pdf at a cosine.
+
+        Parameters
+        ----------
+        weights : list of mi.UnpolarizedSpectrum
+            Lobe weights w_c (dimensionless).
+        mu : mi.Float
+            μ = cos θ, in [−1, 1] (+1 forward).
+
+        Returns
+        -------
+        tuple of (mi.UnpolarizedSpectrum, mi.Float)
+            (Σ_c w_c Φ_c(μ), Σ_c w̄_c pdf_c(μ)), sr⁻¹, w̄_c the channel mean of w_c.
+        """
         value = sum(w * lobe.value(mu) for w, lobe in zip(weights, self.lobes))
         pdf = sum(channel_mean(w) * lobe.pdf(mu) for w, lobe in zip(weights, self.lobes))
         return mi.UnpolarizedSpectrum(value), mi.Float(pdf)
 
     def eval_pdf(self, mei, wo, active=True):
+        """(value, pdf) at wo (sr⁻¹, module docstring), 0 where not ``active``."""
         mu = dr.dot(-mei.wi, wo)
         value, pdf = self.mixture(self.weights(mei), mu)
         return dr.select(active, value, 0.0), dr.select(active, pdf, 0.0)
 
     def sample(self, mei, sample1, sample2, active=True):
+        """(wo, value/pdf, pdf) drawn around the direction of travel −``mei.wi`` (``sample_direction``)."""
         return self.sample_direction(self.weights(mei), -mei.wi, sample1, sample2, active)
 
     def sample_direction(self, weights, forward: mi.Vector3f, sample1: mi.Float, sample2: mi.Point2f,
                          active=True) -> tuple[mi.Vector3f, mi.UnpolarizedSpectrum, mi.Float]:
-        """(wo, value/pdf, pdf) of the mixture with ``weights`` around the direction of travel
-        ``forward``: the component with probability w̄_c (``sample_cosine``)."""
+        """Direction drawn from the mixture, the component with probability w̄_c (``sample_cosine``).
+
+        Parameters
+        ----------
+        weights : list of mi.UnpolarizedSpectrum
+            Lobe weights w_c (dimensionless).
+        forward : mi.Vector3f
+            Unit direction of travel (μ = +1).
+        sample1 : mi.Float
+            Uniform number that picks the component.
+        sample2 : mi.Point2f
+            Uniform numbers of μ (x) and the azimuth (y).
+        active : mi.Bool
+            Active lanes.
+
+        Returns
+        -------
+        tuple of (mi.Vector3f, mi.UnpolarizedSpectrum, mi.Float)
+            (wo, value/pdf (dimensionless), pdf (sr⁻¹)) of the whole mixture at wo; weight and pdf 0
+            where not active or the pdf is 0.
+        """
         mu = self.sample_cosine([channel_mean(w) for w in weights], sample1, sample2.x)
         wo = self.direction(forward, mu, sample2.y)
         value, pdf = self.mixture(weights, mu)
@@ -235,22 +309,71 @@ class MixturePhase:
 
     def sample_channel(self, weights, forward: mi.Vector3f, channel: mi.UInt32, sample1: mi.Float,
                        sample2: mi.Point2f) -> tuple[mi.Vector3f, mi.UnpolarizedSpectrum, mi.UnpolarizedSpectrum]:
-        """(wo, value Σ_c w_c(λ)Φ_c, pdf Σ_c w_c(λ) pdf_c of each channel λ, sr⁻¹): wo drawn with
-        the weights of each lane's ``channel`` (the one-sample spectral MIS of ``plugins.fast``: the
-        pdf of channel λ is that of drawing wo as channel λ would)."""
+        """Direction drawn with the weights of each lane's ``channel``, with every channel's value and pdf.
+
+        The one-sample spectral MIS of ``plugins.fast``: the pdf of channel λ is that of drawing wo as
+        channel λ would.
+
+        Parameters
+        ----------
+        weights : list of mi.UnpolarizedSpectrum
+            Lobe weights w_c (dimensionless).
+        forward : mi.Vector3f
+            Unit direction of travel (μ = +1).
+        channel : mi.UInt32
+            Channel per lane whose weights draw wo.
+        sample1 : mi.Float
+            Uniform number that picks the component.
+        sample2 : mi.Point2f
+            Uniform numbers of μ (x) and the azimuth (y).
+
+        Returns
+        -------
+        tuple of (mi.Vector3f, mi.UnpolarizedSpectrum, mi.UnpolarizedSpectrum)
+            (wo, value Σ_c w_c(λ)Φ_c, pdf Σ_c w_c(λ) pdf_c of each channel λ), value and pdf sr⁻¹.
+        """
         chosen = [channel_of(w, channel) for w in weights]
         mu = self.sample_cosine(chosen, sample1, sample2.x)
         return (self.direction(forward, mu, sample2.y),) + self.channel_values(weights, mu)
 
     def channel_values(self, weights, mu: mi.Float) -> tuple[mi.UnpolarizedSpectrum, mi.UnpolarizedSpectrum]:
-        """(Σ_c w_c(λ)Φ_c(μ), Σ_c w_c(λ) pdf_c(μ)) per channel λ, sr⁻¹."""
+        """Mixture value and pdf of each channel λ at a cosine.
+
+        Parameters
+        ----------
+        weights : list of mi.UnpolarizedSpectrum
+            Lobe weights w_c (dimensionless).
+        mu : mi.Float
+            μ = cos θ, in [−1, 1].
+
+        Returns
+        -------
+        tuple of mi.UnpolarizedSpectrum
+            (Σ_c w_c(λ)Φ_c(μ), Σ_c w_c(λ) pdf_c(μ)) per channel λ, sr⁻¹.
+        """
         value = sum(w * lobe.value(mu) for w, lobe in zip(weights, self.lobes))
         pdf = sum(w * lobe.pdf(mu) for w, lobe in zip(weights, self.lobes))
         return mi.UnpolarizedSpectrum(value), mi.UnpolarizedSpectrum(pdf)
 
     def sample_cosine(self, probabilities: list[mi.Float], sample1: mi.Float, sample2: mi.Float) -> mi.Float:
-        """μ from the lobe c with probability p_c: the first c with sample1 < Σ_{k≤c} p_k (the last
-        one takes whatever rounding leaves over)."""
+        """Cosine μ drawn from the lobe c chosen with probability p_c.
+
+        c is the first lobe with sample1 < Σ_{k≤c} p_k (the last one takes whatever rounding leaves over).
+
+        Parameters
+        ----------
+        probabilities : list of mi.Float
+            p_c of each lobe, summing to 1.
+        sample1 : mi.Float
+            Uniform number that picks the lobe.
+        sample2 : mi.Float
+            Uniform number of μ (the lobe's ``cosine``).
+
+        Returns
+        -------
+        mi.Float
+            μ, in [−1, 1].
+        """
         mu = self.lobes[-1].cosine(sample2)
         cumulative = [mi.Float(0.0)]
         for p in probabilities[:-1]:
@@ -261,7 +384,22 @@ class MixturePhase:
 
     @staticmethod
     def direction(forward: mi.Vector3f, mu: mi.Float, sample: mi.Float) -> mi.Vector3f:
-        """The unit direction at cosine μ from ``forward``, azimuth 2π·sample."""
+        """Unit direction at cosine μ from ``forward``, at azimuth 2π·sample about it.
+
+        Parameters
+        ----------
+        forward : mi.Vector3f
+            Unit axis.
+        mu : mi.Float
+            Cosine of the angle to the axis, in [−1, 1].
+        sample : mi.Float
+            Uniform number in [0, 1) of the azimuth.
+
+        Returns
+        -------
+        mi.Vector3f
+            The unit direction.
+        """
         sin_theta = dr.safe_sqrt(1 - mu * mu)
         sin_phi, cos_phi = dr.sincos(2 * dr.pi * sample)
         return mi.Frame3f(forward).to_world(mi.Vector3f(sin_theta * cos_phi, sin_theta * sin_phi, mu))
@@ -269,8 +407,7 @@ class MixturePhase:
 
 @cache
 def _phase_class(variant: str) -> type:
-    """The plugin class subclassing the current variant's ``mi.PhaseFunction``; ``variant``
-    keys the cache."""
+    """Plugin class subclassing the current variant's ``mi.PhaseFunction``; ``variant`` keys the cache."""
 
     class AtmospherePhase(mi.PhaseFunction):
         """Mixture Σ_c w_c(λ, p)Φ_c(μ) of an atmosphere's phase functions (skyref_atmosphere_phase)."""
@@ -286,12 +423,15 @@ def _phase_class(variant: str) -> type:
             return self.mixture.weights(mei)
 
         def eval_pdf(self, ctx, mei, wo, active=True):
+            """(value, pdf) of the mixture at wo (sr⁻¹); ``ctx`` is ignored."""
             return self.mixture.eval_pdf(mei, wo, active)
 
         def sample(self, ctx, mei, sample1, sample2, active=True):
+            """(wo, value/pdf, pdf) of the mixture; ``ctx`` is ignored."""
             return self.mixture.sample(mei, sample1, sample2, active)
 
         def to_string(self) -> str:
+            """Mitsuba's description of the phase function."""
             atmosphere = self.mixture.atmosphere
             return (f"AtmospherePhase[atmosphere={atmosphere.atmosphere.name!r}, "
                     f"observer_altitude={atmosphere.observer_altitude}, constituents={self.mixture.names}]")
@@ -305,12 +445,15 @@ def phase_class() -> type:
 
 
 def __getattr__(name: str) -> type:
+    """``AtmospherePhase``: the class of Mitsuba's current variant."""
     if name == "AtmospherePhase":
         return phase_class()
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 def register_phase() -> None:
-    """Register ``skyref_atmosphere_phase`` with Mitsuba's current variant; calling again is
-    harmless. Call it after ``mi.set_variant`` and again after switching variants."""
+    """Register ``skyref_atmosphere_phase`` with Mitsuba's current variant; calling again is harmless.
+
+    Call it after ``mi.set_variant`` and again after switching variants.
+    """
     mi.register_phase(PLUGIN, phase_class())

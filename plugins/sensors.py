@@ -55,13 +55,40 @@ PLUGINS = {"skyref_latlong": "LatLongSensor", "skyref_fisheye": "FisheyeSensor",
 
 
 def directions_property(directions) -> str:
-    """The ``directions`` property string "x y z, x y z, ..." of an (N, 3) array (exact)."""
+    """The ``directions`` property string "x y z, x y z, ..." of an array of directions.
+
+    Parameters
+    ----------
+    directions : array_like
+        Directions in the observer frame, shape (N, 3).
+
+    Returns
+    -------
+    str
+        "x y z, x y z, ...", each component written exactly (``repr`` of its float).
+    """
     return ", ".join(" ".join(repr(float(c)) for c in row) for row in np.asarray(directions))
 
 
 def sensor_properties(camera: dict) -> dict:
-    """The sensor properties that camera metadata needs besides its film: ``directions`` (directions),
-    the angles it gives (perspective), none (latlong, fisheye)."""
+    """Sensor properties that camera metadata needs besides its film.
+
+    Parameters
+    ----------
+    camera : dict
+        Camera metadata (``projection`` and, by projection, ``directions`` or the perspective angles).
+
+    Returns
+    -------
+    dict
+        ``directions`` (directions projection), the angles it gives (perspective, degrees), none
+        (latlong, fisheye).
+
+    Raises
+    ------
+    InputError
+        If a perspective angle is not finite.
+    """
     if camera.get("projection") == "directions":
         return {"directions": directions_property(camera["directions"])}
     if camera.get("projection") == "perspective":
@@ -70,7 +97,23 @@ def sensor_properties(camera: dict) -> dict:
 
 
 def parsed_directions(text) -> list[list[float]]:
-    """The directions in a "x y z, x y z, ..." property string (InputError if malformed)."""
+    """Directions in a "x y z, x y z, ..." property string.
+
+    Parameters
+    ----------
+    text : str
+        The ``directions`` property.
+
+    Returns
+    -------
+    list of list of float
+        The directions, N rows of 3 components.
+
+    Raises
+    ------
+    InputError
+        If ``text`` is not a string of comma-separated triples of finite numbers.
+    """
     rows = [row.split() for row in text.split(",")] if isinstance(text, str) else [[]]
     if any(len(row) != 3 for row in rows):
         raise InputError("directions", text, 'must be a string "x y z, x y z, ..."')
@@ -78,33 +121,89 @@ def parsed_directions(text) -> list[list[float]]:
 
 
 def observer(props: mi.Properties) -> mi.ScalarPoint3f:
-    """The ``origin`` property [m], default (0, 0, 0)."""
+    """The ``origin`` property of a sensor.
+
+    Parameters
+    ----------
+    props : mi.Properties
+        The sensor's properties.
+
+    Returns
+    -------
+    mi.ScalarPoint3f
+        The origin (m, observer frame), default (0, 0, 0).
+
+    Raises
+    ------
+    InputError
+        If a component is not finite.
+    """
     return mi.ScalarPoint3f([finite("origin", c) for c in props.get("origin", [0.0, 0.0, 0.0])])
 
 
 def film_size(film: mi.Film) -> tuple[int, int]:
-    """Full film size (W, H) [pixels]."""
+    """Full film size (W, H) in pixels (not the crop window's)."""
     width, height = film.size()
     return int(width), int(height)
 
 
 def film_position(film: mi.Film, sample: mi.Point2f) -> tuple[mi.Float, mi.Float]:
-    """Position (u, v) on the full film of a sample in [0, 1)² of the crop window."""
+    """Position on the full film of a sample of the crop window.
+
+    Parameters
+    ----------
+    film : mi.Film
+        The sensor's film.
+    sample : mi.Point2f
+        Sample in [0, 1)² of the crop window.
+
+    Returns
+    -------
+    tuple of (mi.Float, mi.Float)
+        (u, v) in [0, 1)² of the full film.
+    """
     size, crop, offset = (mi.ScalarVector2f(a) for a in (film.size(), film.crop_size(), film.crop_offset()))
     position = (offset + sample * crop) / size
     return position.x, position.y
 
 
 def pixel_centre(film: mi.Film, u: mi.Float, v: mi.Float) -> tuple[mi.Float, mi.Float]:
-    """Film position of the centre of the pixel that contains (u, v)."""
+    """Film position of the centre of the pixel that contains a film position.
+
+    Parameters
+    ----------
+    film : mi.Film
+        The sensor's film.
+    u, v : mi.Float
+        Position on the full film, in [0, 1).
+
+    Returns
+    -------
+    tuple of (mi.Float, mi.Float)
+        (u, v) of the pixel's centre.
+    """
     width, height = film_size(film)
     return (dr.floor(u * width) + 0.5) / width, (dr.floor(v * height) + 0.5) / height
 
 
 def sampled_wavelengths(sensor: mi.Sensor, sample: mi.Float, active: mi.Bool):
-    """Wavelengths [nm] and their importance weight, as Mitsuba's sensors sample them.
+    """Wavelengths and their importance weight, as Mitsuba's sensors sample them.
 
     RGB variants have no wavelengths and weight 1.
+
+    Parameters
+    ----------
+    sensor : mi.Sensor
+        The sensor (its film's response in spectral variants).
+    sample : mi.Float
+        Uniform number in [0, 1).
+    active : mi.Bool
+        Active lanes.
+
+    Returns
+    -------
+    tuple
+        (wavelengths (nm), weight: dimensionless spectrum).
     """
     if mi.is_spectral:
         return sensor.sample_wavelengths(dr.zeros(mi.SurfaceInteraction3f), sample, active)
@@ -113,7 +212,31 @@ def sampled_wavelengths(sensor: mi.Sensor, sample: mi.Float, active: mi.Bool):
 
 def sky_ray(sensor: mi.Sensor, projection: Projection, origin: mi.ScalarPoint3f,
             time: mi.Float, sample1: mi.Float, sample2: mi.Point2f, active: mi.Bool):
-    """Ray from ``origin`` through film position ``sample2`` and its weight (0 off the sky mask)."""
+    """Ray from the observer through a film position, and its weight.
+
+    Parameters
+    ----------
+    sensor : mi.Sensor
+        The sensor (its film).
+    projection : Projection
+        Film position → direction (``skyref.scenes.projection``).
+    origin : mi.ScalarPoint3f
+        Ray origin (m, observer frame).
+    time : mi.Float
+        Ray time.
+    sample1 : mi.Float
+        Uniform number of the wavelengths.
+    sample2 : mi.Point2f
+        Sample in [0, 1)² of the crop window.
+    active : mi.Bool
+        Active lanes.
+
+    Returns
+    -------
+    tuple of (mi.RayDifferential3f, spectrum)
+        (the ray, without differentials; its weight: the wavelengths' weight, 0 where the pixel is
+        off the sky mask).
+    """
     xp = drjit_namespace()
     u, v = film_position(sensor.film(), sample2)
     direction, _ = projection.direction(xp, u, v)
@@ -124,22 +247,55 @@ def sky_ray(sensor: mi.Sensor, projection: Projection, origin: mi.ScalarPoint3f,
 
 
 def latlong_projection(props: mi.Properties, film: mi.Film) -> Projection:
+    """The equirectangular full-sphere projection of the film's size (``props`` unused)."""
     return LatLong(*film_size(film))
 
 
 def fisheye_projection(props: mi.Properties, film: mi.Film) -> Projection:
+    """The hemispherical equidistant fisheye of the film's size (``props`` unused)."""
     return Fisheye(*film_size(film))
 
 
 def perspective_projection(props: mi.Properties, film: mi.Film) -> Projection:
-    """The pinhole view of the angle properties (degrees; ``PERSPECTIVE_DEFAULTS`` where missing)."""
+    """Pinhole view of a sensor's angle properties.
+
+    Parameters
+    ----------
+    props : mi.Properties
+        ``fov_deg``, ``azimuth_deg``, ``elevation_deg`` (degrees; ``PERSPECTIVE_DEFAULTS`` where missing).
+    film : mi.Film
+        The sensor's film (its size).
+
+    Returns
+    -------
+    Projection
+        The perspective projection.
+    """
     width, height = film_size(film)
     angles = {key: props[key] for key in PERSPECTIVE_DEFAULTS if key in props}
     return camera_projection({"projection": "perspective", "width": width, "height": height, **angles})
 
 
 def directions_projection(props: mi.Properties, film: mi.Film) -> Projection:
-    """The listed ``directions``; the film must be N × 1."""
+    """Projection of a sensor's listed ``directions``, one pixel each.
+
+    Parameters
+    ----------
+    props : mi.Properties
+        The ``directions`` property ("x y z, x y z, ...").
+    film : mi.Film
+        The sensor's film, N × 1 for N directions.
+
+    Returns
+    -------
+    Projection
+        The directions projection.
+
+    Raises
+    ------
+    InputError
+        If the directions are malformed or the film is not N × 1.
+    """
     projection = Directions(parsed_directions(props.get("directions", None)))
     if film_size(film) != (projection.width, 1):
         raise InputError("film", "x".join(map(str, film_size(film))),
@@ -164,13 +320,16 @@ def _sensor_classes(variant: str) -> dict[str, type]:
             self.projection = type(self).make_projection(props, self.film())
 
         def sample_ray_differential(self, time, sample1, sample2, sample3, active=True):
+            """Ray (without differentials) through film position ``sample2``, and its weight (``sky_ray``)."""
             return sky_ray(self, self.projection, self.origin, time, sample1, sample2, active)
 
         def sample_ray(self, time, sample1, sample2, sample3, active=True):
+            """Ray through film position ``sample2``, and its weight (``sky_ray``)."""
             ray, weight = sky_ray(self, self.projection, self.origin, time, sample1, sample2, active)
             return mi.Ray3f(ray), weight
 
         def to_string(self) -> str:
+            """Mitsuba's description of the sensor."""
             width, height = film_size(self.film())
             return f"{type(self).__name__}[origin={list(self.origin)}, film={width}x{height}]"
 
@@ -195,6 +354,7 @@ def sensor_classes() -> dict[str, type]:
 
 
 def __getattr__(name: str) -> type:
+    """The sensor class ``name`` of Mitsuba's current variant (``LatLongSensor`` …)."""
     if name in PLUGINS.values():
         return sensor_classes()[name]
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

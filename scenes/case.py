@@ -19,28 +19,59 @@ from skyref.atmosphere.spectrum import RGB_WAVELENGTHS, SPECTRAL_WAVELENGTHS
 from skyref.errors import InputError, finite, in_range, non_negative
 from skyref.scenes.projection import check_camera
 
+#: The radiometric modes: three rgb channels, or the spectral bands mapped to linear Rec.709.
 MODES = ("rgb", "spectral")
 #: The aerial scenes of ``skyref.scenes.aerial`` (kept here so that a Case needs no Mitsuba).
 AERIAL_SCENES = ("distance-ladder", "terrain")
 
-#: What the radiance channels mean in each mode (DESIGN.md, "Radiometry and units").
+#: What the radiance channels mean in each mode (``skyref.atmosphere.spectrum``; the README's "Physics API").
 UNITS = {"rgb": "radiance at 680/550/440 nm for unit top-of-atmosphere solar irradiance per channel (sr^-1)",
          "spectral": "linear Rec.709 of the spectral radiance for the ASTM G173 extraterrestrial sun "
                      "(W m^-2 sr^-1, CIE-weighted); X, Y, Z absolute; luminance = 683.002 Y cd/m^2"}
 
 
 def sun_direction(elevation: float, azimuth: float) -> np.ndarray:
-    """Unit vector toward the sun in the observer frame (+Z zenith, azimuth from +X toward +Y)."""
+    """Unit vector toward the sun in the observer frame (+Z zenith, azimuth from +X toward +Y).
+
+    Parameters
+    ----------
+    elevation : float
+        The sun's elevation above the horizontal (rad).
+    azimuth : float
+        The sun's azimuth, from +X toward +Y (rad).
+
+    Returns
+    -------
+    numpy.ndarray
+        The unit vector, dimensionless, shape (3,).
+    """
     return np.array([math.cos(elevation) * math.cos(azimuth), math.cos(elevation) * math.sin(azimuth),
                      math.sin(elevation)])
 
 
 @dataclass(frozen=True)
 class Case:
-    """One reference: ``sun_elevation``/``sun_azimuth`` in radians, ``observer_altitude`` in m,
-    ``camera`` the projection dict of ``skyref.scenes.projection`` ({"projection", "width",
-    "height"[, ...]}), ``mode`` "rgb" or "spectral", ``scene`` one of ``AERIAL_SCENES`` or None
-    (a sky: atmosphere and ground only)."""
+    """One reference: atmosphere, sun, observer, camera, mode and scene.
+
+    Construction checks every field (InputError naming the first bad one).
+
+    Attributes
+    ----------
+    atmosphere : Atmosphere
+        The atmosphere, with its ground albedo.
+    sun_elevation : float
+        The sun's elevation (rad), in [−π/2, π/2].
+    sun_azimuth : float
+        The sun's azimuth, from +X toward +Y (rad).
+    observer_altitude : float
+        The observer's altitude above the ground (m), ≥ 0.
+    camera : dict of str to Any
+        The projection dict of ``skyref.scenes.projection`` ({"projection", "width", "height"[, ...]}).
+    mode : str
+        "rgb" or "spectral" (``MODES``).
+    scene : str or None
+        One of ``AERIAL_SCENES``, or None (a sky: atmosphere and ground only).
+    """
 
     atmosphere: Atmosphere
     sun_elevation: float
@@ -51,6 +82,7 @@ class Case:
     scene: str | None = None
 
     def __post_init__(self):
+        """Check every field: InputError naming the first bad one."""
         in_range("sun_elevation", math.degrees(finite("sun_elevation", self.sun_elevation)), -90.0, 90.0)
         finite("sun_azimuth", self.sun_azimuth)
         non_negative("altitude", self.observer_altitude)
@@ -62,6 +94,7 @@ class Case:
 
     @property
     def sun_direction(self) -> np.ndarray:
+        """Unit vector toward the sun in the observer frame, shape (3,) (``sun_direction``)."""
         return sun_direction(self.sun_elevation, self.sun_azimuth)
 
     @property
@@ -70,8 +103,16 @@ class Case:
         return np.array(RGB_WAVELENGTHS) if self.mode == "rgb" else SPECTRAL_WAVELENGTHS
 
     def to_dict(self) -> dict[str, Any]:
-        """The Case as JSON-ready metadata, with "scene" only for an aerial Case (so a sky Case's
-        dict, and the cache key made from it, has no such key)."""
+        """The Case as JSON-ready metadata (angles in degrees, keys ending in ``_deg``).
+
+        "scene" is there only for an aerial Case, so a sky Case's dict, and the cache key made
+        from it, has no such key.
+
+        Returns
+        -------
+        dict of str to Any
+            atmosphere, sun, observer, camera, mode, units[, scene].
+        """
         data = {"atmosphere": self.atmosphere.to_dict(),
                 "sun": {"elevation_deg": math.degrees(self.sun_elevation),
                         "azimuth_deg": math.degrees(self.sun_azimuth),
@@ -85,6 +126,23 @@ class Case:
 
     @classmethod
     def from_dict(cls, data: dict[str, Any]) -> "Case":
+        """The Case that ``to_dict`` wrote.
+
+        Parameters
+        ----------
+        data : dict of str to Any
+            Metadata as written by ``to_dict``.
+
+        Returns
+        -------
+        Case
+            The Case, checked.
+
+        Raises
+        ------
+        InputError
+            If a key is missing or a value invalid.
+        """
         try:
             return cls(atmosphere=Atmosphere.from_dict(data["atmosphere"]),
                        sun_elevation=math.radians(data["sun"]["elevation_deg"]),

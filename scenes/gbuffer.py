@@ -46,7 +46,19 @@ CONVENTIONS = {
 
 
 def gbuffer(case: Case) -> dict[str, np.ndarray]:
-    """The G-buffer channels of ``case`` (module docstring): channel name → (H, W) float64 array."""
+    """The G-buffer channels of a Case (module docstring).
+
+    Parameters
+    ----------
+    case : Case
+        The Case; an aerial one (``case.scene``) gets the surface channels too.
+
+    Returns
+    -------
+    dict of str to numpy.ndarray
+        Channel name (``direction.X`` ...) → float64 array of shape (H, W); depth in m, the
+        rest dimensionless.
+    """
     directions, mask = pixel_directions(case.camera)
     directions = np.where(mask[..., None], directions, 0.0)
     channels = _components("direction", "XYZ", directions)
@@ -57,14 +69,29 @@ def gbuffer(case: Case) -> dict[str, np.ndarray]:
 
 
 def _components(name: str, components: str, values: np.ndarray) -> dict[str, np.ndarray]:
+    """Split (..., k) values into the channels ``<name>.<component>``, one per letter of ``components``."""
     return {f"{name}.{c}": values[..., i] for i, c in enumerate(components)}
 
 
 def surface_hits(case: Case, directions: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Depth (m; +inf for none), shading normal and rgb albedo (each (..., 3); 0 for none) of the
-    first surface along each unit view direction (..., 3) from the observer: the nearer of the
-    scene's shapes (traced by Mitsuba in float32, relative to the observer) and the ground sphere
-    (float64)."""
+    """Depth, shading normal and rgb albedo of the first surface along each view direction.
+
+    The nearer of the scene's shapes (traced by Mitsuba in float32, relative to the observer) and
+    the ground sphere (float64); the normal is turned toward the observer.
+
+    Parameters
+    ----------
+    case : Case
+        An aerial Case.
+    directions : numpy.ndarray
+        Unit view directions from the observer (observer frame), shape (..., 3); 0 for none.
+
+    Returns
+    -------
+    tuple of numpy.ndarray
+        Depth (m; +inf for none), shape (...); unit shading normal, shape (..., 3); albedo at the
+        rgb channels' wavelengths, dimensionless, shape (..., 3); normal and albedo 0 for none.
+    """
     depth, normal, albedo = _shape_hits(case, directions)
     ground, ground_normal = _ground_hits(case, directions)
     on_ground = ground < depth
@@ -90,8 +117,10 @@ def _ground_hits(case: Case, directions: np.ndarray) -> tuple[np.ndarray, np.nda
 
 
 def _shape_hits(case: Case, directions: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Depth, shading normal and rgb albedo of the first of the scene's shapes along each direction
-    (Mitsuba's rgb variant: the shapes' reflectances at the rgb channels' wavelengths)."""
+    """Depth, shading normal and rgb albedo of the first of the scene's shapes along each direction.
+
+    Mitsuba's rgb variant: the shapes' reflectances at the rgb channels' wavelengths.
+    """
     import mitsuba as mi
 
     from skyref.plugins import use_mode
@@ -111,7 +140,22 @@ def _shape_hits(case: Case, directions: np.ndarray) -> tuple[np.ndarray, np.ndar
 
 
 def write_gbuffer(path: str | Path, case_id: str, case: Case) -> Path:
-    """Write the G-buffer of ``case`` as a float32 EXR at ``path`` (atomically); returns the path."""
+    """Write the G-buffer of a Case as a float32 EXR, atomically.
+
+    Parameters
+    ----------
+    path : str or Path
+        The EXR to write.
+    case_id : str
+        The Case's id, stored in the ``skyref`` header attribute.
+    case : Case
+        The Case.
+
+    Returns
+    -------
+    Path
+        ``path``.
+    """
     import json
 
     import OpenEXR

@@ -1,7 +1,7 @@
 """The planet's ground as a triangle mesh in the observer-local frame.
 
 Mitsuba's float32 sphere at planetary radius is wrong near the observer (12 %
-distance error and false hits at 2 m; DESIGN.md, "Numerics"), so the ground is a
+distance error and false hits at 2 m), so the ground is a
 closed polar grid around the observer's nadir whose vertices are computed in
 float64 and stored relative to the observer, where float32 is fine-grained
 (mm near the observer). Vertex (s, φ) at arc distance s from the nadir:
@@ -23,13 +23,27 @@ import numpy as np
 RING_GROWTH = 0.08
 MAX_RING_SPACING = 40e3
 MAX_EVEN_RINGS = 1000
+#: Arc distance (m) of the first ring from the nadir, where the geometric spacing starts.
 FIRST_RING = 1.0
+#: Azimuth steps of every ring.
 AZIMUTH_SEGMENTS = 512
 
 
 def ring_distances(ground_radius: float) -> np.ndarray:
-    """Arc distances (m) of the rings from the nadir: 0, then geometric to ``MAX_RING_SPACING``
-    steps, then even steps to the antipode πR."""
+    """Arc distances of the rings from the nadir.
+
+    0, then geometric to ``MAX_RING_SPACING`` steps, then even steps to the antipode πR.
+
+    Parameters
+    ----------
+    ground_radius : float
+        Radius R of the ground sphere (m).
+
+    Returns
+    -------
+    numpy.ndarray
+        Arc distances (m), increasing from 0 to πR, shape (rings,).
+    """
     end = math.pi * ground_radius
     widest = even_spacing(ground_radius)
     rings = [0.0, FIRST_RING]
@@ -40,19 +54,54 @@ def ring_distances(ground_radius: float) -> np.ndarray:
 
 
 def even_spacing(ground_radius: float) -> float:
-    """Spacing (m) of the evenly spaced far rings."""
+    """Spacing of the evenly spaced far rings.
+
+    Parameters
+    ----------
+    ground_radius : float
+        Radius R of the ground sphere (m).
+
+    Returns
+    -------
+    float
+        max(MAX_RING_SPACING, πR/MAX_EVEN_RINGS) (m).
+    """
     return max(MAX_RING_SPACING, math.pi * ground_radius / MAX_EVEN_RINGS)
 
 
 def max_sag(ground_radius: float) -> float:
-    """Largest depth (m) of a triangle below the sphere, from the widest ring or azimuth step."""
+    """Largest depth of a triangle below the sphere, from the widest ring or azimuth step: Δs²/(8R).
+
+    Parameters
+    ----------
+    ground_radius : float
+        Radius R of the ground sphere (m).
+
+    Returns
+    -------
+    float
+        The depth (m).
+    """
     chord = max(even_spacing(ground_radius), 2 * ground_radius * math.sin(math.pi / AZIMUTH_SEGMENTS))
     return chord * chord / (8 * ground_radius)
 
 
 def ground_mesh(ground_radius: float, observer_altitude: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(vertices (n, 3) float64 m, normals (n, 3), faces (m, 3) uint32) of the closed ground,
-    outward facing (counter-clockwise seen from above)."""
+    """The closed ground mesh, outward facing (counter-clockwise seen from above).
+
+    Parameters
+    ----------
+    ground_radius : float
+        Radius R of the ground sphere (m).
+    observer_altitude : float
+        The observer's altitude above the ground (m).
+
+    Returns
+    -------
+    tuple of numpy.ndarray
+        Vertices (m, observer frame), float64, shape (n, 3); unit sphere normals, shape (n, 3);
+        faces, uint32, shape (m, 3).
+    """
     s = ring_distances(ground_radius)[1:-1]          # interior rings; the nadir and antipode are single vertices
     phi = np.linspace(0.0, 2 * math.pi, AZIMUTH_SEGMENTS, endpoint=False)
     angle = s / ground_radius
@@ -70,8 +119,11 @@ def ground_mesh(ground_radius: float, observer_altitude: float) -> tuple[np.ndar
 
 
 def _faces(n_rings: int, n_azimuth: int) -> np.ndarray:
-    """Triangles of the polar grid: a fan at the nadir (vertex 0), quads between rings, a fan
-    at the antipode (last vertex); ring k, azimuth j is vertex 1 + k·n_azimuth + j."""
+    """Triangles of the polar grid.
+
+    A fan at the nadir (vertex 0), quads between rings, a fan at the antipode (last vertex);
+    ring k, azimuth j is vertex 1 + k·n_azimuth + j.
+    """
     j = np.arange(n_azimuth)
     nxt = (j + 1) % n_azimuth
     fans_top = np.stack([np.zeros(n_azimuth, int), 1 + j, 1 + nxt], axis=1)

@@ -1,7 +1,7 @@
 """Resumable, optionally distributed renders of a Case: passes accumulated in a job folder.
 
 A job is a Case with its render settings (integrator, max_depth, seed, and ``first_pass``,
-0 unless the job extends an earlier render of the same seed). Its passes are numbered 0, 1, …;
+0 unless the job extends another render of the same seed). Its passes are numbered 0, 1, …;
 pass ``i`` of ``n_i`` samples per pixel is one ``mi.render`` with the seed
 ``pass_seed(seed, first_pass + i)`` (``scenes.render``), so a pass image depends only on the job
 and ``(i, n_i)``, never on where or when it was rendered.
@@ -25,11 +25,11 @@ deterministic function of the job and the request:
   must be a prefix of that plan (a folder rendered to a target error is one, for N a
   multiple of its pass size), else ``JobConflict``;
 - ``target_error=REL``: the shortest prefix 0..k−1 of the passes, k ≥ ``MIN_PASSES``,
-  whose error estimate (``relative_error``: the 95th percentile of stderr/radiance over
+  whose error estimate (``relative_error_p95``: the 95th percentile of stderr/radiance over
   the pixel channels with radiance above ``NEGLIGIBLE`` × the median positive radiance)
   is ≤ REL; passes beyond the folder's are of ``pass_size(pass_spp)`` samples (the largest
-  count ≤ pass_spp that the sampler takes). A smaller target
-  later keeps every pass and adds more (refinement).
+  count ≤ pass_spp that the sampler takes). A rerun with a smaller target keeps every pass
+  and adds more (refinement).
 So an interrupted run, rerun, gives bitwise the result of an uninterrupted one, and a
 distributed run (``scheduler``: a ``dask.distributed`` scheduler address) the result of
 a local one: workers get only ``PassJob`` descriptions (plain data) and run
@@ -54,10 +54,11 @@ import numpy as np
 from skyref.errors import InputError, one_line
 from skyref.scenes.case import Case
 from skyref.files import atomic_output, locked
-from skyref.scenes.render import (DEFAULT_INTEGRATOR, DEFAULT_PASS_SPP, MIN_PASSES, PERCENTILE, Rendered, pass_image,
-                                  check_pass_size, merge_aovs, merge_passes, pass_plan, pass_size, pass_seed,
-                                  relative_error, render_record, single_thread)
+from skyref.scenes.render import (DEFAULT_INTEGRATOR, DEFAULT_PASS_SPP, ERROR_PERCENTILE, MIN_PASSES, Rendered,
+                                  check_pass_size, merge_aovs, merge_passes, pass_image, pass_plan, pass_size,
+                                  pass_seed, relative_error_p95, render_record, single_thread)
 
+#: The job's description in its folder (``Case.to_dict()`` and the render settings).
 JOB_FILE = "job.json"
 _LOCK_FILE = ".lock"
 _PASS_FILE = re.compile(r"^pass_(\d{5,})\.npz$")
@@ -66,7 +67,31 @@ _AOV_PREFIX = "aov_"
 
 @dataclass(frozen=True)
 class PassJob:
-    """One pass of a job, as plain (picklable) data: what a worker gets."""
+    """One pass of a job, as plain (picklable) data: what a worker gets.
+
+    Attributes
+    ----------
+    case : dict of str to Any
+        The Case (``Case.to_dict()``).
+    integrator : str
+        The integrator's name (``scenes.sky.INTEGRATORS``).
+    max_depth : int
+        Its longest path (−1: unbounded).
+    seed : int
+        The job's base seed.
+    index : int
+        The pass's index within the job.
+    spp : int
+        Its samples per pixel.
+    deterministic : bool
+        Render on one Dr.Jit thread (``scenes.render.single_thread``).
+    device : str
+        "llvm" or "cuda".
+    aovs : bool
+        Ask the fast integrator for its AOVs.
+    first_pass : int
+        Passes of the render this job extends; the pass seeds continue after them.
+    """
 
     case: dict[str, Any]
     integrator: str
@@ -81,13 +106,29 @@ class PassJob:
 
     @property
     def mitsuba_seed(self) -> int:
+        """The pass's Mitsuba seed: ``pass_seed(seed, first_pass + index)``."""
         return pass_seed(self.seed, self.first_pass + self.index)
 
 
 @dataclass(frozen=True)
 class Pass:
-    """A finished pass: ``radiance`` (H, W, 3), ``xyz`` or None, its samples, index, seconds
-    and the integrator's AOVs (``render.aov_layers``)."""
+    """A finished pass.
+
+    Attributes
+    ----------
+    radiance : numpy.ndarray
+        Radiance in the mode's units, shape (H, W, 3).
+    xyz : numpy.ndarray or None
+        Absolute XYZ in spectral mode, shape (H, W, 3); None in rgb mode.
+    spp : int
+        Its samples per pixel.
+    index : int
+        Its index within the job.
+    seconds : float
+        Time it took to render (s).
+    aovs : dict of str to numpy.ndarray
+        The integrator's AOVs (``scenes.render.aov_layers``).
+    """
 
     radiance: np.ndarray
     xyz: np.ndarray | None
@@ -99,9 +140,23 @@ class Pass:
 
 @dataclass(frozen=True)
 class JobProgress:
-    """Reported after each new pass: ``passes`` finished (of ``planned``, None under a target
-    error), their ``spp``, the ``estimate`` (``relative_error``, None below 2 passes), the
-    ``target`` error (or None) and the ``eta`` in seconds (None when unknown)."""
+    """A job's progress, reported after each new pass.
+
+    Attributes
+    ----------
+    passes : int
+        Passes finished (the contiguous prefix).
+    planned : int or None
+        Passes planned; None under a target error.
+    spp : int
+        Samples per pixel of the finished passes together.
+    estimate : float or None
+        Their error estimate (``scenes.render.relative_error_p95``), dimensionless; None below 2 passes.
+    target : float or None
+        The target error, or None.
+    eta : float or None
+        Estimated time to finish (s); None when unknown.
+    """
 
     passes: int
     planned: int | None
@@ -115,7 +170,7 @@ class JobProgress:
         of = f"/{self.planned}" if self.planned else ""
         text = f"pass {self.passes}{of} ({self.spp} spp)"
         if self.estimate is not None:
-            text += f", p{PERCENTILE:g} relative stderr {self.estimate:.4g}"
+            text += f", p{ERROR_PERCENTILE:g} relative stderr {self.estimate:.4g}"
             if self.target is not None:
                 text += f" (target {self.target:g})"
         if self.eta is not None:
@@ -124,8 +179,10 @@ class JobProgress:
 
 
 class JobConflict(InputError):
-    """A job folder that holds another job, passes of another plan or a pass file of another job
-    (exit code 2, as any InputError); its reason says what differs and the remedy."""
+    """A job folder that holds another job, passes of another plan or a pass file of another job.
+
+    Exit code 2, as any InputError; its reason says what differs and the remedy.
+    """
 
 
 # --------------------------------------------------------------------------- worker side
@@ -134,13 +191,27 @@ _SCENES: dict[str, Any] = {}  # the scene of the last job a process rendered, by
 
 
 def _scene_key(job: PassJob) -> str:
+    """The key of a job's scene in ``_SCENES``: the JSON of what the scene depends on."""
     return json.dumps({"case": job.case, "integrator": job.integrator, "max_depth": job.max_depth, "aovs": job.aovs},
                       sort_keys=True)
 
 
 def render_pass(job: PassJob) -> tuple[np.ndarray, np.ndarray | None, dict[str, np.ndarray], float]:
-    """(radiance (H, W, 3), xyz or None, AOVs, seconds) of one pass; what workers run. The scene
-    is built in this process and kept for the next pass of the same job."""
+    """Render one pass of a job: what workers run.
+
+    The scene is built in this process and kept for the next pass of the same job.
+
+    Parameters
+    ----------
+    job : PassJob
+        The pass.
+
+    Returns
+    -------
+    tuple
+        (radiance in the mode's units, shape (H, W, 3); absolute XYZ (H, W, 3) or None; AOVs by
+        name; seconds of rendering (s)).
+    """
     import mitsuba as mi
 
     from skyref.plugins import use_mode, variant_of
@@ -161,17 +232,53 @@ def render_pass(job: PassJob) -> tuple[np.ndarray, np.ndarray | None, dict[str, 
 # --------------------------------------------------------------------------- the job folder
 
 def _description(case: Case, integrator: str, max_depth: int, seed: int, aovs: bool, first_pass: int) -> dict[str, Any]:
-    """What ``job.json`` holds (``first_pass`` only when not 0: the folders of earlier versions stay valid)."""
+    """What ``job.json`` holds (``first_pass`` only when not 0, so that folders without it stay valid)."""
     description = {"case": case.to_dict(), "integrator": integrator, "max_depth": max_depth, "seed": seed, "aovs": aovs}
     return description | ({"first_pass": first_pass} if first_pass else {})
 
 
 def pass_path(job_dir: Path, index: int) -> Path:
+    """The file of a pass in a job folder, ``pass_<index, 5 digits>.npz``.
+
+    Parameters
+    ----------
+    job_dir : Path
+        The job folder.
+    index : int
+        The pass's index.
+
+    Returns
+    -------
+    Path
+        The pass file's path.
+    """
     return Path(job_dir) / f"pass_{index:05d}.npz"
 
 
 def save_pass(job_dir: Path, job: PassJob, radiance: np.ndarray, xyz: np.ndarray | None,
               aovs: dict[str, np.ndarray], seconds: float) -> Pass:
+    """Save a finished pass in the job folder, atomically.
+
+    Parameters
+    ----------
+    job_dir : Path
+        The job folder.
+    job : PassJob
+        The pass.
+    radiance : numpy.ndarray
+        Its radiance in the mode's units, shape (H, W, 3).
+    xyz : numpy.ndarray or None
+        Its absolute XYZ in spectral mode, shape (H, W, 3).
+    aovs : dict of str to numpy.ndarray
+        Its AOVs by name.
+    seconds : float
+        Time it took to render (s).
+
+    Returns
+    -------
+    Pass
+        The pass, float64.
+    """
     arrays = {"radiance": np.asarray(radiance, dtype=np.float64), "spp": job.spp, "index": job.index,
               "seed": job.mitsuba_seed, "seconds": seconds}
     if xyz is not None:
@@ -183,16 +290,47 @@ def save_pass(job_dir: Path, job: PassJob, radiance: np.ndarray, xyz: np.ndarray
 
 
 def finished_passes(job_dir: str | Path) -> list[int]:
-    """The sorted indices of the pass files in a job folder (none if there is no folder); the files
-    are neither read nor checked (``load_passes``)."""
+    """The sorted indices of the pass files in a job folder.
+
+    The files are neither read nor checked (``load_passes``).
+
+    Parameters
+    ----------
+    job_dir : str or Path
+        The job folder.
+
+    Returns
+    -------
+    list of int
+        The indices; none if there is no folder.
+    """
     job_dir = Path(job_dir)
     names = [path.name for path in job_dir.iterdir()] if job_dir.is_dir() else []
     return sorted(int(match.group(1)) for match in map(_PASS_FILE.match, names) if match)
 
 
 def load_passes(job_dir: Path, seed: int, first_pass: int = 0) -> dict[int, Pass]:
-    """The finished passes of a job folder, by index (temporary files of killed runs removed);
-    JobConflict for a pass file of another job or pass."""
+    """The finished passes of a job folder, by index; temporary files of killed runs are removed.
+
+    Parameters
+    ----------
+    job_dir : Path
+        The job folder.
+    seed : int
+        The job's base seed.
+    first_pass : int, optional
+        Passes of the render the job extends (default 0).
+
+    Returns
+    -------
+    dict of int to Pass
+        The passes by index.
+
+    Raises
+    ------
+    JobConflict
+        For a pass file of another job or pass.
+    """
     passes = {}
     for path in Path(job_dir).iterdir():
         if path.name.endswith(".tmp"):
@@ -231,8 +369,10 @@ def _open_job(job_dir: Path, description: dict[str, Any]) -> None:
 
 
 def _differences(held: dict[str, Any], wanted: dict[str, Any]) -> list[str]:
-    """What differs between the job a folder holds and this run's, e.g. "its seed is 0, this run's 3"
-    or "its Case differs in camera, sun"."""
+    """What differs between the job a folder holds and this run's.
+
+    E.g. "its seed is 0, this run's 3" or "its Case differs in camera, sun".
+    """
     differences = []
     for key in sorted(held.keys() | wanted.keys()):
         theirs, ours = held.get(key), wanted.get(key)
@@ -248,9 +388,12 @@ def _differences(held: dict[str, Any], wanted: dict[str, Any]) -> list[str]:
 
 @contextmanager
 def _job_folder(job_dir: Path, description: dict[str, Any]) -> Iterator[None]:
-    """The job folder opened (``_open_job``) for the block. If the block fails and this call made
-    the folder, the folder is removed unless it holds more than this run's ``job.json`` and
-    ``.lock``: a run that saved no pass leaves nothing behind, and passes are never removed."""
+    """The job folder opened (``_open_job``) for the block.
+
+    If the block fails and this call made the folder, the folder is removed unless it holds more
+    than this run's ``job.json`` and ``.lock``: a run that saved no pass leaves nothing behind,
+    and passes are never removed.
+    """
     made = not job_dir.exists()
     try:
         _open_job(job_dir, description)
@@ -264,8 +407,11 @@ def _job_folder(job_dir: Path, description: dict[str, Any]) -> Iterator[None]:
 # --------------------------------------------------------------------------- planning
 
 class _Plan:
-    """Which passes a request needs, given those done: ``wanted(index)`` the spp of pass
-    ``index`` (None once the request is met), ``done(passes)`` the merged prefix length or None."""
+    """Which passes a request (a fixed spp or a target error) needs, given those done.
+
+    ``spp_of(index)`` is the spp of a pass, ``met()`` the length of the prefix that answers the
+    request or None, ``progress()`` the ``JobProgress``.
+    """
 
     def __init__(self, spp: int | None, target_error: float | None, pass_spp: int, passes: dict[int, Pass]):
         if (spp is None) == (target_error is None):
@@ -283,8 +429,10 @@ class _Plan:
         self.parallel = 1  # passes rendered at once (a cluster's worker threads), for the ETA
 
     def check_folder(self, job_dir: Path, spp: int | None, pass_spp: int) -> None:
-        """JobConflict unless the passes in ``job_dir`` are those of a fixed plan (pass i of
-        ``plan[i]`` spp); the remedy names the --spp and --pass-spp of the folder's passes."""
+        """JobConflict unless the passes in ``job_dir`` are those of a fixed plan (pass i of ``plan[i]`` spp).
+
+        The remedy names the --spp and --pass-spp of the folder's passes.
+        """
         clash = next((i for i in sorted(self.passes) if self.plan and i < len(self.plan)
                       and self.passes[i].spp != self.plan[i]), None)
         if clash is None:
@@ -296,6 +444,7 @@ class _Plan:
                           "job folder (--job) or delete it")
 
     def spp_of(self, index: int) -> int:
+        """Samples per pixel of pass ``index``: the finished pass's, the plan's, or the pass size."""
         if index in self.passes:
             return self.passes[index].spp
         return self.plan[index] if self.plan is not None else self.pass_spp
@@ -315,10 +464,11 @@ class _Plan:
                 total, first, second = self.sums
                 mean = first / total
                 variance = np.maximum(second / total - mean ** 2, 0.0) / (self.summed - 1)
-                self.estimates[self.summed] = relative_error(mean, np.sqrt(variance))
+                self.estimates[self.summed] = relative_error_p95(mean, np.sqrt(variance))
         return self.estimates[length]
 
     def contiguous(self) -> int:
+        """The number of finished passes 0, 1, … without a gap."""
         length = 0
         while length in self.passes:
             length += 1
@@ -344,6 +494,7 @@ class _Plan:
         return max(length + 1, math.ceil(length * (estimate / self.target) ** 2))
 
     def progress(self) -> JobProgress:
+        """The progress of the finished prefix, with an ETA from the mean seconds of its passes."""
         length = self.contiguous()
         seconds = [self.passes[i].seconds for i in range(length)]
         remaining = max(self.predicted() - length, 0)
@@ -359,16 +510,58 @@ def render_job(case: Case, job_dir: str | Path, integrator: str = DEFAULT_INTEGR
                pass_spp: int = DEFAULT_PASS_SPP, scheduler: Any = None,
                progress: Callable[[JobProgress], None] | None = None, deterministic: bool = True,
                device: str = "llvm", aovs: bool = False, first_pass: int = 0) -> Rendered:
-    """Render ``case`` in the job folder ``job_dir`` to ``spp`` samples per pixel or to a
-    ``target_error`` (module docstring), reusing its finished passes; ``progress`` after each
-    new pass; ``first_pass``: the pass seeds continue an earlier render of the same seed that had
-    that many passes (``scenes.render.render_case``'s ``first_pass``). ``scheduler``: None renders
-    in this process; a ``dask.distributed`` scheduler address (or a ``Client``) renders the missing
-    passes on that cluster. ``deterministic``
-    renders each pass on one Dr.Jit thread (``scenes.render.single_thread``), so that a pass is bitwise
-    the same wherever and whenever it is rendered; False uses every thread, and a pass
-    rendered again may differ in its last float32 bits. For a cluster, run one
-    single-threaded worker process per core."""
+    """Render a Case in a job folder to a number of samples or to a target error, reusing its finished passes.
+
+    See the module docstring for what is merged. For a cluster, run one single-threaded worker
+    process per core.
+
+    Parameters
+    ----------
+    case : Case
+        The Case.
+    job_dir : str or Path
+        The job folder.
+    integrator : str, optional
+        One of ``scenes.sky.INTEGRATORS`` (default ``DEFAULT_INTEGRATOR``).
+    max_depth : int, optional
+        Longest path, −1 (default): unbounded.
+    seed : int, optional
+        The base seed, default 0.
+    spp : int, optional
+        Samples per pixel; give exactly one of ``spp`` and ``target_error``.
+    target_error : float, optional
+        The error estimate (``scenes.render.relative_error_p95``, dimensionless) to reach, > 0.
+    pass_spp : int, optional
+        Most samples per pixel of a pass (default ``DEFAULT_PASS_SPP``).
+    scheduler : Any, optional
+        None (default) renders in this process; a ``dask.distributed`` scheduler address (or a
+        ``Client``) renders the missing passes on that cluster.
+    progress : callable, optional
+        Called with a ``JobProgress`` after each new pass.
+    deterministic : bool, optional
+        True (default) renders each pass on one Dr.Jit thread (``scenes.render.single_thread``),
+        so that a pass is bitwise the same wherever and whenever it is rendered; False uses every
+        thread, and a pass rendered again may differ in its last float32 bits.
+    device : str, optional
+        "llvm" (default) or "cuda".
+    aovs : bool, optional
+        Ask the fast integrator for its AOVs.
+    first_pass : int, optional
+        The pass seeds continue another render of the same seed that had that many passes
+        (``scenes.render.render_case``'s ``first_pass``); default 0.
+
+    Returns
+    -------
+    Rendered
+        The merged passes and the record.
+
+    Raises
+    ------
+    InputError
+        If a setting is invalid or no scheduler answers.
+    JobConflict
+        If the folder holds another job, or passes of another plan or job.
+    """
     from skyref.plugins import use_mode
     from skyref.scenes.sky import check_integrator, integrator_dict
 
@@ -406,7 +599,7 @@ def render_job(case: Case, job_dir: str | Path, integrator: str = DEFAULT_INTEGR
     mean, stderr, xyz = merge_passes(spp, [p.radiance for p in prefix],
                                      None if case.mode == "rgb" else [p.xyz for p in prefix])
     record = render_record(integrator, max_depth, seed, aovs, spp, sum(p.seconds for p in prefix),
-                           time.perf_counter() - start, relative_error(mean, stderr), target_error)
+                           time.perf_counter() - start, relative_error_p95(mean, stderr), target_error)
     return Rendered(mean, stderr, xyz, record, merge_aovs(spp, [p.aovs for p in prefix]))
 
 
@@ -417,9 +610,25 @@ SCHEDULER_TIMEOUT = 5.0
 
 @contextmanager
 def cluster_client(scheduler: Any, field: str = "scheduler") -> Iterator[Any]:
-    """A ``dask.distributed`` Client for ``scheduler`` (an address, or a Client used as it is);
-    a Client made here is closed on leaving. InputError naming ``field`` when no scheduler answers
-    at the address within ``SCHEDULER_TIMEOUT`` seconds."""
+    """A ``dask.distributed`` Client for a scheduler; a Client made here is closed on leaving.
+
+    Parameters
+    ----------
+    scheduler : Any
+        An address (tcp://HOST:PORT), or a Client used as it is.
+    field : str, optional
+        The name the error message gives the scheduler (default "scheduler").
+
+    Yields
+    ------
+    distributed.Client
+        The client.
+
+    Raises
+    ------
+    InputError
+        Naming ``field`` when no scheduler answers at the address within ``SCHEDULER_TIMEOUT`` seconds.
+    """
     from dask.distributed import Client
 
     if isinstance(scheduler, Client):
@@ -439,8 +648,10 @@ def cluster_client(scheduler: Any, field: str = "scheduler") -> Iterator[Any]:
 
 def _render_distributed(scheduler: Any, plan: _Plan, pass_job: Callable[[int], PassJob],
                         finished: Callable[[int, Any], None]) -> int:
-    """Render the missing passes on a dask cluster (at most one round of idle workers past
-    the request under a target error); the length of the prefix that meets the request."""
+    """Render the missing passes on a dask cluster; the length of the prefix that meets the request.
+
+    Under a target error at most one round of idle workers runs past the request.
+    """
     from dask.distributed import as_completed
 
     with cluster_client(scheduler) as client:

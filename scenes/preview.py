@@ -23,19 +23,54 @@ from PIL import Image
 from skyref.errors import InputError, positive
 from skyref.files import atomic_output
 
+#: Rec.709 luminance weights of linear R, G, B: Y = 0.2126 R + 0.7152 G + 0.0722 B.
 LUMINANCE_WEIGHTS = np.array([0.2126, 0.7152, 0.0722])
-PERCENTILE = 95.0
+#: The luminance percentile the automatic exposure places: a high one rather than the maximum,
+#: so that a few very bright pixels do not darken the whole image.
+PREVIEW_PERCENTILE = 95.0
+#: Where that percentile ends for a grey pixel, sRGB encoded, as a fraction of full scale: below
+#: 1, so that the brighter 5 % still show gradation on Reinhard's curve.
 TARGET = 0.8
 
 
 def preview_path(exr_path: str | os.PathLike) -> Path:
-    """The preview PNG's path: the EXR's path with the suffix ``.png``."""
+    """The preview PNG's path: the EXR's path with the suffix ``.png``.
+
+    Parameters
+    ----------
+    exr_path : str or os.PathLike
+        The reference EXR.
+
+    Returns
+    -------
+    Path
+        The PNG's path.
+    """
     return Path(exr_path).with_suffix(".png")
 
 
 def write_preview(path: str | os.PathLike, radiance: np.ndarray, exposure: float | None = None) -> float:
-    """Write the tone-mapped (H, W, 3) ``radiance`` as an 8-bit RGB PNG, atomically;
-    return the exposure k used (1/radiance units)."""
+    """Write the tone-mapped radiance as an 8-bit RGB PNG, atomically.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The PNG to write.
+    radiance : numpy.ndarray
+        Linear RGB radiance in the mode's units, finite, shape (H, W, 3), H, W ≥ 1.
+    exposure : float, optional
+        The exposure k (1/radiance units), > 0; by default ``auto_exposure``.
+
+    Returns
+    -------
+    float
+        The exposure k used (1/radiance units).
+
+    Raises
+    ------
+    InputError
+        If the radiance is not a finite (H, W, 3) array or the exposure is not positive.
+    """
     rgb = _radiance(radiance)
     k = auto_exposure(rgb) if exposure is None else positive("exposure", exposure)
     with atomic_output(Path(path), ".png") as temporary:
@@ -44,44 +79,122 @@ def write_preview(path: str | os.PathLike, radiance: np.ndarray, exposure: float
 
 
 def auto_exposure(radiance: np.ndarray) -> float:
-    """The exposure k (1/radiance units) that puts the 95th-percentile luminance of the
-    lit pixels at :data:`TARGET` after the tone map; 1 if no pixel is lit."""
-    y = luminance(radiance)
+    """The exposure that puts the ``PREVIEW_PERCENTILE`` luminance of the lit pixels at ``TARGET`` after the tone map.
+
+    Parameters
+    ----------
+    radiance : numpy.ndarray
+        Linear RGB radiance, shape (H, W, 3).
+
+    Returns
+    -------
+    float
+        The exposure k (1/radiance units); 1 if no pixel is lit (Y > 0).
+    """
+    y = rgb_luminance(radiance)
     lit = y[y > 0]
     if lit.size == 0:
         return 1.0
-    return float(reinhard_inverse(srgb_decoded(TARGET)) / np.percentile(lit, PERCENTILE))
+    return float(reinhard_inverse(srgb_decoded(TARGET)) / np.percentile(lit, PREVIEW_PERCENTILE))
 
 
 def tone_mapped(radiance: np.ndarray, exposure: float) -> np.ndarray:
-    """The (H, W, 3) uint8 sRGB image of ``radiance`` at ``exposure`` (module docstring)."""
+    """The 8-bit sRGB image of radiance at an exposure (the tone map of the module docstring).
+
+    Parameters
+    ----------
+    radiance : numpy.ndarray
+        Linear RGB radiance, shape (H, W, 3).
+    exposure : float
+        The exposure k (1/radiance units).
+
+    Returns
+    -------
+    numpy.ndarray
+        The image, uint8, shape (H, W, 3).
+    """
     display = reinhard(exposure * np.clip(radiance, 0.0, None))
     return np.round(255.0 * srgb_encoded(display)).astype(np.uint8)
 
 
-def luminance(radiance: np.ndarray) -> np.ndarray:
-    """Rec.709 luminance of linear RGB (H, W, 3) → (H, W), negative channels clipped to 0."""
+def rgb_luminance(radiance: np.ndarray) -> np.ndarray:
+    """Rec.709 luminance of linear RGB, negative channels clipped to 0.
+
+    Parameters
+    ----------
+    radiance : numpy.ndarray
+        Linear RGB, shape (H, W, 3).
+
+    Returns
+    -------
+    numpy.ndarray
+        Y in the radiance's units, shape (H, W).
+    """
     return np.clip(radiance, 0.0, None) @ LUMINANCE_WEIGHTS
 
 
 def reinhard(x: np.ndarray) -> np.ndarray:
-    """Reinhard's curve x / (1 + x): [0, ∞) → [0, 1), monotone."""
+    """Reinhard's curve x / (1 + x): [0, ∞) → [0, 1), monotone.
+
+    Parameters
+    ----------
+    x : numpy.ndarray
+        Exposed value, dimensionless, ≥ 0.
+
+    Returns
+    -------
+    numpy.ndarray
+        Display value, dimensionless in [0, 1).
+    """
     return x / (1.0 + x)
 
 
 def reinhard_inverse(d: float) -> float:
-    """The x ≥ 0 with reinhard(x) = d, for d in [0, 1)."""
+    """The x ≥ 0 with reinhard(x) = d: d / (1 − d).
+
+    Parameters
+    ----------
+    d : float
+        Display value, dimensionless in [0, 1).
+
+    Returns
+    -------
+    float
+        x, dimensionless, ≥ 0.
+    """
     return d / (1.0 - d)
 
 
 def srgb_encoded(linear: np.ndarray) -> np.ndarray:
-    """The sRGB transfer function (IEC 61966-2-1): linear [0, 1] → encoded [0, 1]."""
+    """The sRGB transfer function (IEC 61966-2-1): linear [0, 1] → encoded [0, 1].
+
+    Parameters
+    ----------
+    linear : numpy.ndarray
+        Linear value, dimensionless in [0, 1].
+
+    Returns
+    -------
+    numpy.ndarray
+        Encoded value, dimensionless in [0, 1].
+    """
     return np.where(linear <= 0.0031308, 12.92 * linear,
                     1.055 * np.power(np.maximum(linear, 0.0031308), 1.0 / 2.4) - 0.055)
 
 
 def srgb_decoded(encoded: float) -> float:
-    """The inverse sRGB transfer function: encoded [0, 1] → linear [0, 1]."""
+    """The inverse sRGB transfer function: encoded [0, 1] → linear [0, 1].
+
+    Parameters
+    ----------
+    encoded : float
+        Encoded value, dimensionless in [0, 1].
+
+    Returns
+    -------
+    float
+        Linear value, dimensionless in [0, 1].
+    """
     return encoded / 12.92 if encoded <= 0.04045 else ((encoded + 0.055) / 1.055) ** 2.4
 
 

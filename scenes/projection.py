@@ -1,6 +1,6 @@
 """Pixel <-> view-direction mappings: the one place that defines what a pixel sees.
 
-Observer-local frame (CONTRACT.md): +Z is the zenith, azimuth φ is measured from
+Observer-local frame (docs/CONTRACT.md): +Z is the zenith, azimuth φ is measured from
 +X toward +Y, elevation e is the angle above the horizontal plane, and the unit
 view direction is d = (cos e cos φ, cos e sin φ, sin e). Angles are radians.
 
@@ -46,6 +46,7 @@ import numpy as np
 from skyref.atmosphere.arrays import NUMPY
 from skyref.errors import InputError, checked_keys, finite, in_range
 
+#: A direction or point (x, y, z) as a tuple of arrays of the namespace ``xp``.
 Vector = tuple[Any, Any, Any]
 
 #: Sub-pixel samples per axis for the fisheye pixel solid angles (midpoint rule).
@@ -56,23 +57,72 @@ PERSPECTIVE_DEFAULTS = {"fov_deg": 60.0, "azimuth_deg": 0.0, "elevation_deg": 5.
 
 
 def unit_vector(xp: SimpleNamespace, elevation, azimuth) -> Vector:
-    """Unit direction (cos e cos φ, cos e sin φ, sin e) for elevation e, azimuth φ [rad]."""
+    """Unit direction (cos e cos φ, cos e sin φ, sin e) for elevation e and azimuth φ.
+
+    Parameters
+    ----------
+    xp : SimpleNamespace
+        Array namespace of ``skyref.atmosphere.arrays`` (``NUMPY`` or ``drjit_namespace()``).
+    elevation : array_like
+        Elevation e above the horizontal (rad).
+    azimuth : array_like
+        Azimuth φ from +X toward +Y (rad).
+
+    Returns
+    -------
+    Vector
+        The unit direction (x, y, z), dimensionless.
+    """
     horizontal = xp.cos(elevation)
     return horizontal * xp.cos(azimuth), horizontal * xp.sin(azimuth), xp.sin(elevation)
 
 
 def pixel_count(field: str, value: Any) -> int:
-    """``value`` as a film size in pixels, or InputError unless it is an integer >= 1."""
+    """``value`` as a film size in pixels.
+
+    Parameters
+    ----------
+    field : str
+        The name the error message gives the value.
+    value : Any
+        The size to check.
+
+    Returns
+    -------
+    int
+        The size (px), ≥ 1.
+
+    Raises
+    ------
+    InputError
+        Unless ``value`` is an integer ≥ 1 (a bool is not).
+    """
     if isinstance(value, bool) or not isinstance(value, Integral) or value < 1:
         raise InputError(field, value, "must be a positive integer")
     return int(value)
 
 
-def unit_directions(directions: Any) -> np.ndarray:
-    """An (N, 3) float64 array of the given directions normalised to unit length.
+def checked_unit_directions(directions: Any) -> np.ndarray:
+    """The given directions, checked and normalised to unit length.
 
-    Raises InputError unless there is at least one direction and every one is
-    three finite numbers with a non-zero length.
+    Unlike ``skyref.atmosphere.models.base.unit_directions``, which lets NaN through for the
+    models, this refuses anything but finite, non-zero directions.
+
+    Parameters
+    ----------
+    directions : array_like
+        A list of [x, y, z] (observer frame, any length > 0), shape (N, 3), N ≥ 1.
+
+    Returns
+    -------
+    numpy.ndarray
+        Unit directions, dimensionless, float64, shape (N, 3).
+
+    Raises
+    ------
+    InputError
+        Unless there is at least one direction and every one is three finite numbers with a
+        non-zero length.
     """
     try:
         table = np.array(directions, dtype=np.float64)
@@ -96,22 +146,57 @@ class LatLong:
     height: int
 
     def __post_init__(self):
+        """Check the film size: InputError unless width and height are integers ≥ 1."""
         pixel_count("width", self.width)
         pixel_count("height", self.height)
 
     def direction(self, xp: SimpleNamespace, u, v) -> tuple[Vector, Any]:
-        """Unit direction at film position (u, v), and True (every pixel is sky)."""
+        """Unit direction at a film position, and True (every pixel is sky).
+
+        φ = 2π·u, e = π/2 − π·v.
+
+        Parameters
+        ----------
+        xp : SimpleNamespace
+            Array namespace of ``skyref.atmosphere.arrays`` (``NUMPY`` or ``drjit_namespace()``).
+        u, v : array_like
+            Film position, dimensionless in [0, 1): u to the right, v downward.
+
+        Returns
+        -------
+        tuple of (Vector, bool)
+            The unit direction (x, y, z), dimensionless, and True.
+        """
         return unit_vector(xp, math.pi / 2 - math.pi * v, 2 * math.pi * u), True
 
     def film_position(self, xp: SimpleNamespace, d: Vector) -> tuple[Any, Any]:
-        """Film position (u, v) ∈ [0, 1]² of direction d (any length > 0)."""
+        """Film position of a direction.
+
+        Parameters
+        ----------
+        xp : SimpleNamespace
+            Array namespace of ``skyref.atmosphere.arrays`` (``NUMPY`` or ``drjit_namespace()``).
+        d : tuple of array_like
+            Direction (x, y, z) in the observer frame, any length > 0.
+
+        Returns
+        -------
+        tuple of array_like
+            (u, v), dimensionless in [0, 1]².
+        """
         x, y, z = d
         turns = xp.atan2(y, x) / (2 * math.pi)
         elevation = xp.atan2(z, xp.sqrt(x * x + y * y))
         return xp.where(turns < 0, turns + 1, turns), 0.5 - elevation / math.pi
 
     def solid_angles(self) -> np.ndarray:
-        """Solid angle of each pixel [sr], (H, W): Δφ·(sin e_top − sin e_bottom), exact."""
+        """Solid angle of each pixel, exact: Δφ·(sin e_top − sin e_bottom).
+
+        Returns
+        -------
+        numpy.ndarray
+            Solid angles (sr), shape (H, W), summing to 4π.
+        """
         edges = math.pi / 2 - math.pi * np.arange(self.height + 1) / self.height
         row = 2 * math.pi / self.width * -np.diff(np.sin(edges))
         return np.repeat(row[:, None], self.width, axis=1)
@@ -125,22 +210,46 @@ class Fisheye:
     height: int
 
     def __post_init__(self):
+        """Check the film size: InputError unless width and height are integers ≥ 1."""
         pixel_count("width", self.width)
         pixel_count("height", self.height)
 
     @property
     def radius(self) -> float:
-        """Radius of the horizon circle [pixels]."""
+        """Radius of the horizon circle (px): min(W, H)/2."""
         return min(self.width, self.height) / 2
 
     def offset(self, u, v) -> tuple[Any, Any]:
-        """Film position (u, v) relative to the centre, in horizon radii: (right, up)."""
+        """Film position relative to the centre, in horizon radii.
+
+        Parameters
+        ----------
+        u, v : array_like
+            Film position, dimensionless in [0, 1): u to the right, v downward.
+
+        Returns
+        -------
+        tuple of array_like
+            (right, up), in horizon radii (dimensionless).
+        """
         return (u - 0.5) * (self.width / self.radius), (0.5 - v) * (self.height / self.radius)
 
     def direction(self, xp: SimpleNamespace, u, v) -> tuple[Vector, Any]:
-        """Unit direction at film position (u, v), and whether (u, v) is inside the horizon.
+        """Unit direction at a film position, and whether the position is inside the horizon.
 
         Beyond the horizon circle the direction is the horizon at the same azimuth.
+
+        Parameters
+        ----------
+        xp : SimpleNamespace
+            Array namespace of ``skyref.atmosphere.arrays`` (``NUMPY`` or ``drjit_namespace()``).
+        u, v : array_like
+            Film position, dimensionless in [0, 1): u to the right, v downward.
+
+        Returns
+        -------
+        tuple of (Vector, array_like)
+            The unit direction (x, y, z), dimensionless, and the mask (True inside or on the circle).
         """
         right, up = self.offset(u, v)
         distance = xp.sqrt(right * right + up * up)
@@ -148,7 +257,20 @@ class Fisheye:
         return unit_vector(xp, math.pi / 2 - zenith_angle, xp.atan2(up, right)), distance <= 1
 
     def film_position(self, xp: SimpleNamespace, d: Vector) -> tuple[Any, Any]:
-        """Film position (u, v) of direction d; below the horizon it lies outside the circle."""
+        """Film position of a direction; below the horizon it lies outside the circle.
+
+        Parameters
+        ----------
+        xp : SimpleNamespace
+            Array namespace of ``skyref.atmosphere.arrays`` (``NUMPY`` or ``drjit_namespace()``).
+        d : tuple of array_like
+            Direction (x, y, z) in the observer frame, any length > 0.
+
+        Returns
+        -------
+        tuple of array_like
+            (u, v), dimensionless.
+        """
         x, y, z = d
         distance = xp.atan2(xp.sqrt(x * x + y * y), z) / (math.pi / 2)
         azimuth = xp.atan2(y, x)
@@ -156,10 +278,20 @@ class Fisheye:
                 0.5 - distance * xp.sin(azimuth) * (self.radius / self.height))
 
     def solid_angle_density(self, u, v) -> np.ndarray:
-        """dΩ/dA of the equidistant map [sr per pixel²] at (u, v), zero beyond the horizon.
+        """Solid angle per film area dΩ/dA of the equidistant map, zero beyond the horizon.
 
         With r the distance from the centre in horizon radii and θ = π/2·r:
         dΩ = sin θ dθ dφ and dA = R² r dr dφ, so dΩ/dA = (π/2)·sin(π r/2)/(r R²).
+
+        Parameters
+        ----------
+        u, v : numpy.ndarray
+            Film position, dimensionless in [0, 1).
+
+        Returns
+        -------
+        numpy.ndarray
+            dΩ/dA (sr px⁻²), shape of u.
         """
         right, up = self.offset(u, v)
         distance = np.hypot(right, up)
@@ -167,12 +299,17 @@ class Fisheye:
         return np.where(distance <= 1, density, 0.0)
 
     def solid_angles(self) -> np.ndarray:
-        """Solid angle of each sky pixel's part inside the horizon [sr], (H, W); 0 off the mask.
+        """Solid angle of each sky pixel's part inside the horizon; 0 off the mask.
 
         Midpoint rule on FISHEYE_SOLID_ANGLE_SUBSAMPLES² points per pixel. Pixels whose
         centre is beyond the circle are not sky, so the sum over the mask falls short of
         2π by their slivers of sky (at most the ring within half a pixel diagonal of
         the horizon).
+
+        Returns
+        -------
+        numpy.ndarray
+            Solid angles (sr), shape (H, W).
         """
         n = FISHEYE_SOLID_ANGLE_SUBSAMPLES
         total = np.zeros((self.height, self.width))
@@ -186,8 +323,19 @@ class Fisheye:
 
 @dataclass(frozen=True)
 class Perspective:
-    """Pinhole camera, ``width`` × ``height`` pixels: horizontal field of view ``fov`` in (0, π),
-    optical axis at ``azimuth`` and ``elevation`` in [−π/2, π/2] [rad]; no roll."""
+    """Pinhole camera with no roll, ``width`` × ``height`` pixels.
+
+    Attributes
+    ----------
+    width, height : int
+        Film size (px), ≥ 1.
+    fov : float
+        Horizontal field of view (rad), in (0, π).
+    azimuth : float
+        Azimuth of the optical axis (rad).
+    elevation : float
+        Elevation of the optical axis (rad), in [−π/2, π/2].
+    """
 
     width: int
     height: int
@@ -196,6 +344,11 @@ class Perspective:
     elevation: float = math.radians(PERSPECTIVE_DEFAULTS["elevation_deg"])
 
     def __post_init__(self):
+        """Check the film size and angles.
+
+        InputError unless width and height are integers ≥ 1, fov in (0, π), azimuth finite and
+        elevation in [−π/2, π/2].
+        """
         pixel_count("width", self.width)
         pixel_count("height", self.height)
         in_range("fov_deg", math.degrees(finite("fov_deg", self.fov)), 0.0, 180.0, open_ends=True)
@@ -203,18 +356,43 @@ class Perspective:
         in_range("elevation_deg", math.degrees(finite("elevation_deg", self.elevation)), -90.0, 90.0)
 
     def axes(self) -> tuple[list[float], list[float], list[float]]:
-        """The unit vectors (forward f, right r, up u) of the camera in the observer frame."""
+        """The camera's unit vectors in the observer frame.
+
+        Returns
+        -------
+        tuple of list of float
+            (forward f, right r, up t), each [x, y, z], dimensionless.
+        """
         forward = np.array(unit_vector(NUMPY, self.elevation, self.azimuth))
         right = np.array([math.sin(self.azimuth), -math.cos(self.azimuth), 0.0])
         return forward.tolist(), right.tolist(), np.cross(right, forward).tolist()
 
     def half_extent(self) -> tuple[float, float]:
-        """Half the film's width and height on the plane at unit distance: tan(fov/2), tan(fov/2)·H/W."""
+        """Half the film's width and height on the plane at unit distance: tan(fov/2), tan(fov/2)·H/W.
+
+        Returns
+        -------
+        tuple of float
+            (half width, half height), dimensionless (per unit distance).
+        """
         half_width = math.tan(self.fov / 2)
         return half_width, half_width * self.height / self.width
 
     def direction(self, xp: SimpleNamespace, u, v) -> tuple[Vector, Any]:
-        """Unit direction through film position (u, v), and True (every pixel is valid)."""
+        """Unit direction through a film position, and True (every pixel is valid).
+
+        Parameters
+        ----------
+        xp : SimpleNamespace
+            Array namespace of ``skyref.atmosphere.arrays`` (``NUMPY`` or ``drjit_namespace()``).
+        u, v : array_like
+            Film position, dimensionless in [0, 1): u to the right, v downward.
+
+        Returns
+        -------
+        tuple of (Vector, bool)
+            The unit direction (x, y, z), dimensionless, and True.
+        """
         forward, right, up = self.axes()
         half_width, half_height = self.half_extent()
         x, y = (2 * u - 1) * half_width, (1 - 2 * v) * half_height
@@ -223,8 +401,21 @@ class Perspective:
         return (d[0] / length, d[1] / length, d[2] / length), True
 
     def film_position(self, xp: SimpleNamespace, d: Vector) -> tuple[Any, Any]:
-        """Film position (u, v) of direction d (any length > 0); (−1, −1), off the film, for a
-        direction that does not point ahead of the camera (d·f ≤ 0)."""
+        """Film position of a direction.
+
+        Parameters
+        ----------
+        xp : SimpleNamespace
+            Array namespace of ``skyref.atmosphere.arrays`` (``NUMPY`` or ``drjit_namespace()``).
+        d : tuple of array_like
+            Direction (x, y, z) in the observer frame, any length > 0.
+
+        Returns
+        -------
+        tuple of array_like
+            (u, v), dimensionless; (−1, −1), off the film, for a direction that does not point
+            ahead of the camera (d·f ≤ 0).
+        """
         forward, right, up = self.axes()
         depth, x, y = (sum(c * a for c, a in zip(d, axis)) for axis in (forward, right, up))
         ahead = depth > 0
@@ -234,9 +425,16 @@ class Perspective:
                 xp.where(ahead, 0.5 - y / depth / (2 * half_height), -1.0))
 
     def solid_angles(self) -> np.ndarray:
-        """Solid angle of each pixel [sr], (H, W), exact: with F(x, y) = atan(x·y/√(1 + x² + y²)),
-        the solid angle of the film rectangle [0, x] × [0, y], a pixel's is the difference of F at
-        its four corners."""
+        """Solid angle of each pixel, exact.
+
+        With F(x, y) = atan(x·y/√(1 + x² + y²)), the solid angle of the film rectangle
+        [0, x] × [0, y], a pixel's is the difference of F at its four corners.
+
+        Returns
+        -------
+        numpy.ndarray
+            Solid angles (sr), shape (H, W).
+        """
         half_width, half_height = self.half_extent()
         x = (2 * np.arange(self.width + 1) / self.width - 1) * half_width
         y = (1 - 2 * np.arange(self.height + 1) / self.height) * half_height
@@ -249,16 +447,42 @@ class Directions:
     """An explicit list of view directions, one pixel each on an N × 1 film."""
 
     def __init__(self, directions: Any):
-        self.directions = unit_directions(directions)
+        self.directions = checked_unit_directions(directions)
         self.width = len(self.directions)
         self.height = 1
 
     def direction(self, xp: SimpleNamespace, u, v) -> tuple[Vector, Any]:
-        """The listed direction of the pixel containing (u, v), and True."""
+        """The listed direction of the pixel containing a film position, and True.
+
+        Parameters
+        ----------
+        xp : SimpleNamespace
+            Array namespace of ``skyref.atmosphere.arrays`` (``NUMPY`` or ``drjit_namespace()``).
+        u, v : array_like
+            Film position, dimensionless in [0, 1): u to the right, v downward.
+
+        Returns
+        -------
+        tuple of (Vector, bool)
+            The unit direction (x, y, z), dimensionless, and True.
+        """
         return xp.take(self.directions, xp.index(u * self.width, self.width)), True
 
     def film_position(self, xp: SimpleNamespace, d: Vector) -> tuple[Any, Any]:
-        """Film position (pixel centre) of the listed direction nearest to d."""
+        """Film position (pixel centre) of the listed direction nearest to a direction.
+
+        Parameters
+        ----------
+        xp : SimpleNamespace
+            Array namespace of ``skyref.atmosphere.arrays`` (``NUMPY`` or ``drjit_namespace()``).
+        d : tuple of array_like
+            Direction (x, y, z) in the observer frame, any length > 0.
+
+        Returns
+        -------
+        tuple of array_like
+            (u, v), dimensionless; v is 0.5.
+        """
         x, y, z = d
         best_cosine, best = x * 0 - math.inf, x * 0
         for i, (tx, ty, tz) in enumerate(self.directions.tolist()):
@@ -269,19 +493,42 @@ class Directions:
         return (best + 0.5) / self.width, best * 0 + 0.5
 
     def solid_angles(self) -> np.ndarray:
+        """Refuse: point directions have no pixel solid angle.
+
+        Raises
+        ------
+        InputError
+            Always.
+        """
         raise InputError("projection", "directions", "point directions have no pixel solid angle")
 
 
+#: Any of the projections ``projection`` builds.
 Projection = LatLong | Fisheye | Perspective | Directions
 
 
 def sky_scanner_directions(n_elevation: int = 9, n_azimuth: int = 9) -> np.ndarray:
-    """Unit directions (n_elevation·n_azimuth, 3) of a sky-scanner pattern.
+    """Unit directions of a sky-scanner pattern.
 
     Elevations are the centres of n_elevation equal bands of [0, π/2] (for 9:
     5°, 15°, …, 85°), so neither the horizon nor the zenith is sampled; azimuths are
     2π·j/n_azimuth from +X toward +Y. Ordered by elevation from the horizon up,
     then by azimuth.
+
+    Parameters
+    ----------
+    n_elevation, n_azimuth : int, optional
+        Number of elevations and of azimuths, each ≥ 1 (default 9).
+
+    Returns
+    -------
+    numpy.ndarray
+        Unit directions, dimensionless, shape (n_elevation·n_azimuth, 3).
+
+    Raises
+    ------
+    InputError
+        If a count is not an integer ≥ 1.
     """
     rows = pixel_count("n_elevation", n_elevation)
     columns = pixel_count("n_azimuth", n_azimuth)
@@ -291,17 +538,43 @@ def sky_scanner_directions(n_elevation: int = 9, n_azimuth: int = 9) -> np.ndarr
 
 
 def pixel_grid(width: int, height: int, dx: float = 0.5, dy: float = 0.5) -> tuple[np.ndarray, np.ndarray]:
-    """Film positions (u, v), each (H, W), of the point (dx, dy) inside every pixel (0.5: centre)."""
+    """Film positions of the point (dx, dy) inside every pixel.
+
+    Parameters
+    ----------
+    width, height : int
+        Film size W, H (px).
+    dx, dy : float, optional
+        Position inside a pixel, in pixels (default 0.5: the centre).
+
+    Returns
+    -------
+    tuple of numpy.ndarray
+        (u, v), dimensionless in [0, 1), each shape (H, W).
+    """
     return np.meshgrid((np.arange(width) + dx) / width, (np.arange(height) + dy) / height)
 
 
 def projection(camera: dict) -> Projection:
     """The projection described by camera metadata.
 
-    ``camera``: {"projection": "latlong" | "fisheye" | "perspective" | "directions", "width": W,
-    "height": H, "directions": [[x, y, z], ...] (directions only; then W = N and
-    H = 1, both optional), "fov_deg", "azimuth_deg", "elevation_deg" (perspective only, each
-    optional: ``PERSPECTIVE_DEFAULTS``)}.
+    Parameters
+    ----------
+    camera : dict
+        {"projection": "latlong" | "fisheye" | "perspective" | "directions", "width": W,
+        "height": H, "directions": [[x, y, z], ...] (directions only; then W = N and
+        H = 1, both optional), "fov_deg", "azimuth_deg", "elevation_deg" (deg; perspective only,
+        each optional: ``PERSPECTIVE_DEFAULTS``)}.
+
+    Returns
+    -------
+    Projection
+        The projection.
+
+    Raises
+    ------
+    InputError
+        If the kind is unknown or a size, angle or direction is invalid.
     """
     kind = camera.get("projection")
     if kind == "directions":
@@ -328,15 +601,31 @@ CAMERA_KEYS = {"latlong": ("projection", "width", "height"), "fisheye": ("projec
 
 
 def check_camera(camera: Any, names: dict[str, str] | None = None) -> dict[str, Any]:
-    """The camera metadata ``camera`` checked, as a new dict with ``width`` and ``height`` filled in
-    for a ``directions`` camera (N and 1); InputError naming the first bad value otherwise, before
-    any scene is built: the projection kind, a width and height that are integers >= 1 (a missing
-    one is an error, never a default), a perspective ``fov_deg`` in (0, 180) and ``elevation_deg``
-    in [-90, 90] (degrees, as given: ``Perspective``), finite angles, valid directions. ``names``
-    maps a camera key to the name the message gives it (the command line's ``--fov``, ...).
+    """The camera metadata checked, before any scene is built.
 
     The one check of a camera: ``Case`` runs it on construction and the command line before it
-    builds its Case, so a bad camera never reaches Mitsuba's plugin loader."""
+    builds its Case, so a bad camera never reaches Mitsuba's plugin loader. It checks the
+    projection kind, a width and height that are integers ≥ 1 (a missing one is an error, never a
+    default), a perspective ``fov_deg`` in (0, 180) and ``elevation_deg`` in [−90, 90] (degrees,
+    as given: ``Perspective``), finite angles, valid directions.
+
+    Parameters
+    ----------
+    camera : Any
+        The camera metadata (``projection``'s ``camera``).
+    names : dict of str to str, optional
+        Camera key → the name the message gives it (the command line's ``--fov``, ...).
+
+    Returns
+    -------
+    dict of str to Any
+        A new dict, with ``width`` and ``height`` filled in for a ``directions`` camera (N and 1).
+
+    Raises
+    ------
+    InputError
+        Naming the first bad value.
+    """
     names = names or {}
 
     def named(key: str) -> str:
@@ -350,7 +639,7 @@ def check_camera(camera: Any, names: dict[str, str] | None = None) -> dict[str, 
     checked_keys(camera, CAMERA_KEYS[kind], "camera")
     checked = dict(camera)
     if kind == "directions":
-        count = len(unit_directions(camera.get("directions")))
+        count = len(checked_unit_directions(camera.get("directions")))
         checked.setdefault("width", count)
         checked.setdefault("height", 1)
     for key in ("width", "height"):
@@ -372,9 +661,23 @@ def check_camera(camera: Any, names: dict[str, str] | None = None) -> dict[str, 
 
 
 def pixel_directions(camera: dict) -> tuple[np.ndarray, np.ndarray]:
-    """Unit view directions (H, W, 3) at the pixel centres and the sky mask (H, W).
+    """Unit view directions at the pixel centres and the sky mask.
 
-    Directions of pixels off the mask (outside the fisheye circle) are NaN.
+    Parameters
+    ----------
+    camera : dict
+        Camera metadata (``projection``).
+
+    Returns
+    -------
+    tuple of numpy.ndarray
+        Directions, dimensionless, shape (H, W, 3), NaN for pixels off the mask (outside the
+        fisheye circle); the mask, bool, shape (H, W).
+
+    Raises
+    ------
+    InputError
+        If the camera is invalid.
     """
     grid = projection(camera)
     u, v = pixel_grid(grid.width, grid.height)
@@ -386,9 +689,22 @@ def pixel_directions(camera: dict) -> tuple[np.ndarray, np.ndarray]:
 
 
 def pixel_solid_angles(camera: dict) -> np.ndarray:
-    """Solid angle of each pixel [sr], (H, W): sums to 4π (latlong), ≈ 2π over the fisheye mask,
-    the frustum's 4·asin(sin(α/2)·sin(β/2)) (perspective, α and β the full fields of view).
+    """Solid angle of each pixel.
 
-    Raises InputError for the directions projection, whose pixels are points.
+    Parameters
+    ----------
+    camera : dict
+        Camera metadata (``projection``).
+
+    Returns
+    -------
+    numpy.ndarray
+        Solid angles (sr), shape (H, W): summing to 4π (latlong), ≈ 2π over the fisheye mask,
+        the frustum's 4·asin(sin(α/2)·sin(β/2)) (perspective, α and β the full fields of view).
+
+    Raises
+    ------
+    InputError
+        For the directions projection, whose pixels are points, or an invalid camera.
     """
     return projection(camera).solid_angles()

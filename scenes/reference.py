@@ -1,9 +1,9 @@
-r"""The reference EXR file (CONTRACT.md, "Reference EXR"): write it, read it back.
+r"""The reference EXR file (docs/CONTRACT.md, "Reference EXR"): write it, read it back.
 
 One part, scanline, ZIP compression (lossless), every channel FLOAT (float32):
 
-- ``R``, ``G``, ``B``: radiance in the mode's units (DESIGN.md, "Radiometry and
-  units"); ``stderr.R``, ``stderr.G``, ``stderr.B``: per-pixel standard error of
+- ``R``, ``G``, ``B``: radiance in the mode's units (``scenes.case.UNITS``; the
+  README's "Physics API"); ``stderr.R``, ``stderr.G``, ``stderr.B``: per-pixel standard error of
   the mean, same units.
 - any extra channel by name, e.g. ``X``, ``Y``, ``Z`` (spectral mode) or
   ``depth.Z`` (metres, +inf for sky), ``transmittance.R``, ``surface.R``,
@@ -38,9 +38,13 @@ import OpenEXR
 from skyref.errors import InputError, one_line
 from skyref.files import atomic_output
 
+#: The radiance channels, in the mode's units.
 RADIANCE_CHANNELS = ("R", "G", "B")
+#: Their per-pixel standard errors of the mean, same units.
 STDERR_CHANNELS = ("stderr.R", "stderr.G", "stderr.B")
+#: The channels that may hold +inf (the depth of a sky pixel and its standard error).
 INFINITE_CHANNELS = frozenset({"depth.Z", "stderr.depth.Z"})
+#: The header attribute that holds the metadata's JSON.
 HEADER_ATTRIBUTE = "skyref"
 
 
@@ -48,9 +52,18 @@ HEADER_ATTRIBUTE = "skyref"
 class Reference:
     """A reference image read back from its EXR file. Arrays are float32 and read-only.
 
-    ``radiance`` and ``stderr`` are (H, W, 3) in the mode's units; ``channels`` maps
-    every other channel name to its (H, W) array; ``metadata`` is the whole ``skyref``
-    header, ``case`` and ``render`` its two required parts.
+    Attributes
+    ----------
+    path : Path
+        The EXR file.
+    radiance : numpy.ndarray
+        Radiance in the mode's units, shape (H, W, 3).
+    stderr : numpy.ndarray
+        Its per-pixel standard error of the mean, same units and shape.
+    channels : Mapping of str to numpy.ndarray
+        Every other channel by name, each shape (H, W).
+    metadata : dict of str to Any
+        The whole ``skyref`` header; ``case`` and ``render`` are its two required parts.
     """
 
     path: Path
@@ -73,11 +86,29 @@ class Reference:
 def write_reference(path: str | os.PathLike, radiance: np.ndarray, stderr: np.ndarray,
                     metadata: dict[str, Any],
                     extra_channels: Mapping[str, np.ndarray] | None = None) -> None:
-    """Write a reference EXR atomically: a temporary file in the target's folder,
-    then a rename, so the target is either the old file or the whole new one.
+    """Write a reference EXR atomically.
 
-    ``radiance`` and ``stderr`` are (H, W, 3) arrays (mode's units), ``extra_channels``
-    maps channel names to (H, W) arrays; all are stored as float32.
+    A temporary file in the target's folder, then a rename, so the target is either the old file
+    or the whole new one. Every array is stored as float32.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The EXR to write.
+    radiance : numpy.ndarray
+        Radiance in the mode's units, finite, shape (H, W, 3), H, W ≥ 1.
+    stderr : numpy.ndarray
+        Its standard error, same units and shape, ≥ 0.
+    metadata : dict of str to Any
+        JSON-serialisable, holding the dicts ``case`` and ``render``.
+    extra_channels : Mapping of str to numpy.ndarray, optional
+        More channels by (new, non-empty) name, each finite (``depth.Z``: +inf allowed), shape (H, W).
+
+    Raises
+    ------
+    InputError
+        If an array has the wrong shape or values, a channel name is taken, or the metadata is
+        not such a dict.
     """
     path = Path(path)
     image = _array("radiance", radiance, _image_shape(radiance))
@@ -96,9 +127,12 @@ def write_reference(path: str | os.PathLike, radiance: np.ndarray, stderr: np.nd
 
 @contextmanager
 def _native_output_kept(kept: list[str]) -> Iterator[None]:
-    """Inside the block, what OpenEXR writes on a damaged file (its warnings: native code on file
-    descriptor 2, its Python binding on ``sys.stdout``) goes to ``kept`` (the text appended on
-    leaving, native first) instead of the terminal, so that the error about the file stays one line."""
+    """Inside the block, what OpenEXR writes on a damaged file goes to ``kept`` instead of the terminal.
+
+    Its warnings come from native code on file descriptor 2 and from its Python binding on
+    ``sys.stdout``; the text is appended on leaving, native first, so that the error about the file
+    stays one line.
+    """
     for stream in (sys.stdout, sys.stderr):
         stream.flush()
     saved = [os.dup(1), os.dup(2)]
@@ -119,9 +153,28 @@ def _native_output_kept(kept: list[str]) -> Iterator[None]:
 
 
 def read_exr(path: str | os.PathLike, field: str) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
-    """(channel name → (H, W) pixels, header) of a one-part OpenEXR file, or InputError naming
-    ``field`` and the file when it is missing, not an OpenEXR file, truncated or otherwise
-    unreadable: the one reader of every EXR skyref is given (references, engine images)."""
+    """The channels and header of a one-part OpenEXR file.
+
+    The one reader of every EXR skyref is given (references, engine images).
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The EXR file.
+    field : str
+        The name the error message gives the file (e.g. "reference").
+
+    Returns
+    -------
+    tuple
+        (channel name → pixels, shape (H, W); the header dict).
+
+    Raises
+    ------
+    InputError
+        Naming ``field`` and the file when it is missing, not an OpenEXR file, truncated,
+        of more than one part or otherwise unreadable.
+    """
     path = Path(path)
     if not path.is_file():
         raise InputError(field, str(path), "no such file")
@@ -146,7 +199,24 @@ def read_exr(path: str | os.PathLike, field: str) -> tuple[dict[str, np.ndarray]
 
 
 def read_reference(path: str | os.PathLike) -> Reference:
-    """Read a reference EXR written by :func:`write_reference`."""
+    """Read a reference EXR written by :func:`write_reference`.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The EXR file.
+
+    Returns
+    -------
+    Reference
+        Its arrays (float32, read-only) and metadata.
+
+    Raises
+    ------
+    InputError
+        If the file is unreadable, lacks a radiance or standard-error channel, or its ``skyref``
+        header is missing or malformed.
+    """
     path = Path(path)
     channels, header = read_exr(path, "reference")
     pixels = {name: _read_only(values) for name, values in channels.items()}
@@ -174,8 +244,10 @@ def _image_shape(radiance: Any) -> tuple[int, int, int]:
 
 
 def _array(field: str, values: Any, shape: tuple[int, ...], *, plus_inf: bool = False) -> np.ndarray:
-    """``values`` as a float32 array of ``shape``, finite after the cast to float32
-    (+inf also allowed where ``plus_inf``)."""
+    """``values`` as a float32 array of ``shape``, finite after the cast to float32.
+
+    +inf is also allowed where ``plus_inf``.
+    """
     try:
         with np.errstate(over="ignore"):
             array = np.asarray(values, dtype=np.float32)

@@ -30,20 +30,31 @@ from skyref.scenes.projection import check_camera
 #: The sensors' sampler: Mitsuba's correlated multi-jittered sampler, each 2D dimension a
 #: jittered k × m grid whose 1D projections are stratified too, each dimension shuffled by its
 #: own per-pixel permutation (so samples are uniform and dimensions independent: unbiased, and
-#: passes with distinct seeds are independent). Against ``independent`` it measured 3.4× lower
-#: relative MSE for the fast integrator at equal spp (128×64, sun 30°; 2.7× at 5°), mostly on the
-#: pixels the horizon crosses, and about the same for volpathmis. (``ldsampler`` is not used: its
-#: 1D dimensions share one scramble, so they are not independent.)
+#: passes with distinct seeds are independent), with a lower error than ``independent`` at equal
+#: spp for the fast integrator, mostly on the pixels the horizon crosses (benchmarks/README.md).
+#: (``ldsampler`` is not used: its 1D dimensions share one scramble, so they are not independent.)
 SAMPLER = "multijitter"
 #: Mitsuba's stock volumetric path tracers, and ours (``plugins.fast``, Lambertian ground):
-#: ``fast`` with its default distance proposal, ``fast-density`` with the earlier σs·T one.
+#: ``fast`` with its default distance proposal, ``fast-density`` with the σs·T (density) one.
 INTEGRATORS = ("volpathmis", "volpath", "fast", "fast-density")
 #: The fast integrator's names and their distance proposals (``plugins.fast.PROPOSALS``).
 FAST_PROPOSALS = {"fast": "sunlit", "fast-density": "density"}
 
 
 def sun_irradiance(case: Case) -> dict[str, Any]:
-    """The sun's top-of-atmosphere irradiance as a Mitsuba spectrum."""
+    """The sun's top-of-atmosphere irradiance as a Mitsuba spectrum.
+
+    Parameters
+    ----------
+    case : Case
+        Gives the mode.
+
+    Returns
+    -------
+    dict of str to Any
+        Unit irradiance per channel (rgb mode), or the ASTM G173 extraterrestrial spectrum
+        (W m⁻² nm⁻¹) on ``TABLE_WAVELENGTHS`` (spectral mode).
+    """
     if case.mode == "rgb":
         return {"type": "rgb", "value": [1.0, 1.0, 1.0]}
     values = solar_irradiance(TABLE_WAVELENGTHS)
@@ -52,7 +63,18 @@ def sun_irradiance(case: Case) -> dict[str, Any]:
 
 
 def film(case: Case) -> dict[str, Any]:
-    """An hdrfilm of the camera's size; XYZ in spectral mode (converted to Rec.709 by us)."""
+    """An hdrfilm of the camera's size, box filter, float32; XYZ in spectral mode (converted to Rec.709 by us).
+
+    Parameters
+    ----------
+    case : Case
+        Gives the camera and the mode.
+
+    Returns
+    -------
+    dict of str to Any
+        The Mitsuba film dict.
+    """
     camera = check_camera(case.camera)  # width and height filled in for a directions camera
     width, height = camera["width"], camera["height"]
     return {"type": "hdrfilm", "width": width, "height": height, "rfilter": {"type": "box"},
@@ -60,6 +82,20 @@ def film(case: Case) -> dict[str, Any]:
 
 
 def sensor(case: Case, medium: mi.Medium | None) -> dict[str, Any]:
+    """The sensor of the Case's camera (``skyref_<projection>`` of ``plugins.sensors``).
+
+    Parameters
+    ----------
+    case : Case
+        Gives the camera and the mode.
+    medium : mitsuba.Medium or None
+        The medium the sensor sits in; None for an observer above the atmosphere.
+
+    Returns
+    -------
+    dict of str to Any
+        The Mitsuba sensor dict, with ``film`` and the ``SAMPLER``.
+    """
     projection = case.camera["projection"]
     data = {"type": f"skyref_{projection}", "film": film(case), "sampler": {"type": SAMPLER},
             **sensor_properties(case.camera)}
@@ -69,14 +105,38 @@ def sensor(case: Case, medium: mi.Medium | None) -> dict[str, Any]:
 
 
 def atmosphere_medium(case: Case) -> mi.Medium:
-    """The medium plugin with its mixture phase function, for this Case."""
+    """The medium plugin (``skyref_atmosphere``) with its mixture phase function, for a Case.
+
+    Parameters
+    ----------
+    case : Case
+        Gives the atmosphere and the observer's altitude.
+
+    Returns
+    -------
+    mitsuba.Medium
+        The medium.
+    """
     properties = {"atmosphere": atmosphere_property(case.atmosphere), "observer_altitude": case.observer_altitude}
     return mi.load_dict({"type": "skyref_atmosphere", **properties,
                          "phase": {"type": "skyref_atmosphere_phase", **properties}}, parallel=False)
 
 
 def ground(case: Case, medium: mi.Medium) -> mi.Mesh:
-    """The ground mesh with a Lambertian BSDF, the atmosphere outside it."""
+    """The ground mesh (``scenes.ground``) with a Lambertian BSDF, the atmosphere outside it.
+
+    Parameters
+    ----------
+    case : Case
+        Gives the ground radius and albedo and the observer's altitude.
+    medium : mitsuba.Medium
+        The atmosphere, the mesh's exterior.
+
+    Returns
+    -------
+    mitsuba.Mesh
+        The mesh, vertices float32 relative to the observer.
+    """
     vertices, normals, faces = ground_mesh(case.atmosphere.ground_radius, case.observer_altitude)
     props = mi.Properties()
     props["bsdf"] = mi.load_dict({"type": "diffuse",
@@ -92,8 +152,27 @@ def ground(case: Case, medium: mi.Medium) -> mi.Mesh:
 
 
 def integrator_dict(name: str = "volpathmis", max_depth: int = -1, aovs: bool = False) -> dict[str, Any]:
-    """An integrator of ``INTEGRATORS``; ``max_depth`` 2 is single scattering; ``aovs`` asks the
-    fast integrator for its AOVs (``plugins.fast.AOVS``; the stock ones have none)."""
+    """The Mitsuba dict of an integrator of ``INTEGRATORS``.
+
+    Parameters
+    ----------
+    name : str, optional
+        One of ``INTEGRATORS`` (default ``volpathmis``).
+    max_depth : int, optional
+        Longest path, −1 (default) for unbounded, else ≥ 1; 2 is single scattering.
+    aovs : bool, optional
+        Ask the fast integrator for its AOVs (``plugins.fast.AOVS``; the stock ones have none).
+
+    Returns
+    -------
+    dict of str to Any
+        The integrator dict.
+
+    Raises
+    ------
+    InputError
+        If the name is unknown, ``max_depth`` is 0 or below −1, or AOVs are asked of a stock integrator.
+    """
     if name not in INTEGRATORS:
         raise InputError("integrator", name, f"must be one of {', '.join(INTEGRATORS)}")
     if max_depth == 0 or max_depth < -1:
@@ -106,15 +185,49 @@ def integrator_dict(name: str = "volpathmis", max_depth: int = -1, aovs: bool = 
 
 
 def check_integrator(case: Case, name: str) -> None:
-    """InputError unless the integrator can render the Case (aerial scenes need the fast one)."""
+    """Check that an integrator can render a Case (aerial scenes need the fast one).
+
+    Parameters
+    ----------
+    case : Case
+        The Case.
+    name : str
+        The integrator's name (``INTEGRATORS``).
+
+    Raises
+    ------
+    InputError
+        If the Case has an aerial scene and the integrator is not the fast one.
+    """
     if case.scene is not None and name not in FAST_PROPOSALS:
         raise InputError("integrator", name, "aerial scenes need the fast integrator")
 
 
 def sky_scene(case: Case, integrator: dict[str, Any], shapes: dict[str, Any] | None = None) -> mi.Scene:
-    """The Mitsuba scene of a Case with the given integrator dict (``integrator_dict``): its
-    aerial scene's shapes (``scenes.aerial``; only the fast integrator traces them) and any
-    ``shapes`` (name → Mitsuba shape dict or object, observer frame) inside the atmosphere."""
+    """The Mitsuba scene of a Case with an integrator.
+
+    It holds the Case's aerial scene's shapes (``scenes.aerial``; only the fast integrator traces
+    them) and any ``shapes`` inside the atmosphere.
+
+    Parameters
+    ----------
+    case : Case
+        The Case.
+    integrator : dict of str to Any
+        The integrator dict (``integrator_dict``).
+    shapes : dict of str to Any, optional
+        Name → Mitsuba shape dict or object (observer frame).
+
+    Returns
+    -------
+    mitsuba.Scene
+        The loaded scene.
+
+    Raises
+    ------
+    InputError
+        If the integrator cannot render the Case (``check_integrator``).
+    """
     name = "fast" if integrator["type"] == "skyref_fast" else integrator["type"]
     check_integrator(case, name)
     if case.scene is not None:
@@ -137,5 +250,5 @@ def sky_scene(case: Case, integrator: dict[str, Any], shapes: dict[str, Any] | N
         scene["ground"] = ground(case, medium)
     # Serial loading: our Python plugins (sensors, medium, phase, integrator) need the GIL in
     # whichever thread Mitsuba instantiates them, and parallel loading of a scene with two
-    # sensors (the sunlight irradiancemeter's) deadlocked on it.
+    # sensors (the sunlight irradiancemeter's) deadlocks on it.
     return mi.load_dict({**scene, **(shapes or {})}, parallel=False)

@@ -1,6 +1,6 @@
 """The standard suite: the Cases every model is scored on, and the quick subset.
 
-Full suite (issue "Scoring, the standard suite..."): atmospheres earth-bruneton,
+Full suite: atmospheres earth-bruneton,
 earth-preetham at turbidity 2, 5 and 10, and mars; sun elevations −4, −2, 0, 2, 5, 10,
 20, 40, 70 and 90°; observers at 2 m and 10 km; latlong and fisheye views; rgb and
 spectral modes — 400 sky Cases; plus five daytime earth-bruneton Cases over a black
@@ -20,18 +20,23 @@ from itertools import product
 
 from skyref.atmosphere.presets import load_atmosphere
 from skyref.scenes.aerial import DEFAULT_VIEWS
-from skyref.scenes.case import Case
+from skyref.scenes.case import MODES, Case
 
+#: (preset, turbidity or None) of the sky Cases' atmospheres.
 ATMOSPHERES = (("earth-bruneton", None), ("earth-preetham", 2.0), ("earth-preetham", 5.0),
                ("earth-preetham", 10.0), ("mars", None))
+#: Sun elevations (degrees) of the sky Cases: twilight below the horizon to the zenith.
 SUN_ELEVATIONS = (-4.0, -2.0, 0.0, 2.0, 5.0, 10.0, 20.0, 40.0, 70.0, 90.0)
+#: Observer altitudes (m) of the sky Cases: on the ground and at airliner height.
 ALTITUDES = (2.0, 10e3)
-PROJECTIONS = ("latlong", "fisheye")
-MODES = ("rgb", "spectral")
+#: Projections of the sky Cases (a subset of ``scenes.projection.PROJECTIONS``).
+SKY_PROJECTIONS = ("latlong", "fisheye")
+#: The sun's azimuth (degrees) in the sky Cases.
 SUN_AZIMUTH = 0.0
+#: Sun elevations (degrees) of the black-ground earth-bruneton Cases (:func:`black_ground_case`).
 BLACK_GROUND_SUN_ELEVATIONS = (10.0, 20.0, 40.0, 70.0, 90.0)
-"""Sun elevations (degrees) of the black-ground earth-bruneton Cases (:func:`black_ground_case`)."""
 
+#: (preset, turbidity or None) of the aerial Cases' atmospheres.
 AERIAL_ATMOSPHERES = (("earth-bruneton", None), ("earth-preetham", 5.0))
 #: Where the sun is seen from the camera of an aerial Case: its azimuth (degrees) from the view's.
 SUN_SIDES = {"front": 0.0, "left": 90.0, "behind": 180.0}
@@ -47,7 +52,17 @@ AERIAL_SIZES = {"distance-ladder": (512, 32), "terrain": (128, 64)}
 
 @dataclass(frozen=True)
 class SuiteCase:
-    """A named Case with the sample budget of its reference."""
+    """A named Case with the sample budget of its reference.
+
+    Attributes
+    ----------
+    case_id : str
+        Its stable name (``case_id``, ``aerial_case_id``).
+    case : Case
+        The Case.
+    spp : int
+        Samples per pixel of its reference.
+    """
 
     case_id: str
     case: Case
@@ -56,8 +71,33 @@ class SuiteCase:
 
 def case_id(atmosphere: str, turbidity: float | None, sun: float, altitude: float, projection: str,
             mode: str, albedo: float | None = None) -> str:
-    """A stable, readable name, e.g. ``earth-preetham-T5_sun+05_h2m_latlong_rgb``; a ground albedo
-    other than the preset's adds ``-albedo<A>``, e.g. ``earth-bruneton-albedo0_sun+40_h2m_latlong_rgb``."""
+    """A stable, readable name of a sky Case, e.g. ``earth-preetham-T5_sun+05_h2m_latlong_rgb``.
+
+    A ground albedo other than the preset's adds ``-albedo<A>``, e.g.
+    ``earth-bruneton-albedo0_sun+40_h2m_latlong_rgb``.
+
+    Parameters
+    ----------
+    atmosphere : str
+        The preset's name.
+    turbidity : float or None
+        Its turbidity, or None.
+    sun : float
+        The sun's elevation (deg).
+    altitude : float
+        The observer's altitude (m).
+    projection : str
+        The camera's projection.
+    mode : str
+        "rgb" or "spectral".
+    albedo : float, optional
+        A ground albedo other than the preset's, dimensionless.
+
+    Returns
+    -------
+    str
+        The name.
+    """
     name = atmosphere_name(atmosphere, turbidity)
     if albedo is not None:
         name += f"-albedo{albedo:g}"
@@ -66,25 +106,92 @@ def case_id(atmosphere: str, turbidity: float | None, sun: float, altitude: floa
 
 def aerial_case_id(scene: str, atmosphere: str, turbidity: float | None, sun: float, side: str, altitude: float,
                    mode: str) -> str:
-    """A stable, readable name of an aerial Case, e.g.
-    ``aerial-terrain_earth-preetham-T5_sun+15-behind_h10km_spectral`` (``side`` of :data:`SUN_SIDES`)."""
+    """A stable, readable name of an aerial Case.
+
+    E.g. ``aerial-terrain_earth-preetham-T5_sun+15-behind_h10km_spectral``.
+
+    Parameters
+    ----------
+    scene : str
+        The aerial scene.
+    atmosphere : str
+        The preset's name.
+    turbidity : float or None
+        Its turbidity, or None.
+    sun : float
+        The sun's elevation (deg).
+    side : str
+        Where the sun is seen from the camera, a key of :data:`SUN_SIDES`.
+    altitude : float
+        The observer's altitude (m).
+    mode : str
+        "rgb" or "spectral".
+
+    Returns
+    -------
+    str
+        The name.
+    """
     return (f"aerial-{scene}_{atmosphere_name(atmosphere, turbidity)}_sun{sun:+03.0f}-{side}"
             f"_h{_height(altitude)}_{mode}")
 
 
 def atmosphere_name(atmosphere: str, turbidity: float | None) -> str:
-    """A preset's name with its turbidity, e.g. ``earth-preetham-T5``, or just ``earth-bruneton``."""
+    """A preset's name with its turbidity, e.g. ``earth-preetham-T5``, or just ``earth-bruneton``.
+
+    Parameters
+    ----------
+    atmosphere : str
+        The preset's name.
+    turbidity : float or None
+        Its turbidity, or None.
+
+    Returns
+    -------
+    str
+        The name.
+    """
     return atmosphere if turbidity is None else f"{atmosphere}-T{turbidity:g}"
 
 
 def _height(altitude: float) -> str:
+    """An altitude (m) as a name's part: ``2m``, ``10km``."""
     return f"{altitude:g}m" if altitude < 1e3 else f"{altitude / 1e3:g}km"
 
 
 def suite_case(atmosphere: str, turbidity: float | None, sun: float, altitude: float, projection: str,
                mode: str, width: int, spp: int, albedo: float | None = None) -> SuiteCase:
-    """The Case of a preset (at ``turbidity``; with ground ``albedo`` instead of the preset's when
-    given), sun ``sun`` degrees above the horizon, observer ``altitude`` m, ``width`` pixels wide."""
+    """A sky Case of a preset, named by ``case_id``.
+
+    The camera is ``width`` pixels wide, half as high for latlong, square for fisheye; the sun
+    at azimuth ``SUN_AZIMUTH``.
+
+    Parameters
+    ----------
+    atmosphere : str
+        The preset's name.
+    turbidity : float or None
+        Its turbidity, or None.
+    sun : float
+        The sun's elevation above the horizon (deg).
+    altitude : float
+        The observer's altitude (m).
+    projection : str
+        "latlong" or "fisheye".
+    mode : str
+        "rgb" or "spectral".
+    width : int
+        The film's width (px).
+    spp : int
+        Samples per pixel of its reference.
+    albedo : float, optional
+        A ground albedo instead of the preset's, dimensionless.
+
+    Returns
+    -------
+    SuiteCase
+        The named Case.
+    """
     camera = {"projection": projection, "width": width, "height": width // 2 if projection == "latlong" else width}
     air = load_atmosphere(atmosphere, turbidity)
     if albedo is not None:
@@ -95,10 +202,36 @@ def suite_case(atmosphere: str, turbidity: float | None, sun: float, altitude: f
 
 def aerial_suite_case(scene: str, atmosphere: str, turbidity: float | None, sun: float, side: str, altitude: float,
                       mode: str, size: tuple[int, int], spp: int) -> SuiteCase:
-    """The aerial Case of ``scene`` (``scenes.aerial``) in a preset (at ``turbidity``), sun ``sun``
-    degrees above the horizon on the ``side`` of the view (:data:`SUN_SIDES`), observer ``altitude``
-    m, its default view's perspective camera (``DEFAULT_VIEWS``, framed alike from any altitude) of
-    ``size`` (width, height) pixels."""
+    """An aerial Case, with its scene's default view's perspective camera, named by ``aerial_case_id``.
+
+    The camera is that of ``DEFAULT_VIEWS`` (framed alike from any altitude).
+
+    Parameters
+    ----------
+    scene : str
+        The aerial scene (``scenes.aerial``).
+    atmosphere : str
+        The preset's name.
+    turbidity : float or None
+        Its turbidity, or None.
+    sun : float
+        The sun's elevation above the horizon (deg).
+    side : str
+        Where the sun is seen from the camera, a key of :data:`SUN_SIDES`.
+    altitude : float
+        The observer's altitude (m).
+    mode : str
+        "rgb" or "spectral".
+    size : tuple of int
+        The film's (width, height) (px).
+    spp : int
+        Samples per pixel of its reference.
+
+    Returns
+    -------
+    SuiteCase
+        The named Case.
+    """
     air = load_atmosphere(atmosphere, turbidity)
     view = DEFAULT_VIEWS[scene]
     camera = {"projection": "perspective", "width": size[0], "height": size[1],
@@ -109,23 +242,62 @@ def aerial_suite_case(scene: str, atmosphere: str, turbidity: float | None, sun:
 
 
 def aerial_suite(spp: int = 256) -> list[SuiteCase]:
-    """The standard suite's 80 aerial Cases (module docstring), at :data:`AERIAL_SIZES`."""
+    """The standard suite's 80 aerial Cases (module docstring), at :data:`AERIAL_SIZES`.
+
+    Parameters
+    ----------
+    spp : int, optional
+        Samples per pixel of their references (default 256).
+
+    Returns
+    -------
+    list of SuiteCase
+        The Cases.
+    """
     return [aerial_suite_case(scene, a, t, sun, side, h, m, AERIAL_SIZES[scene], spp)
             for scene, altitudes in AERIAL_ALTITUDES.items()
             for (a, t), (sun, side), h, m in product(AERIAL_ATMOSPHERES, AERIAL_SUNS, altitudes, MODES)]
 
 
 def black_ground_case(sun: float, width: int, spp: int) -> SuiteCase:
-    """A daytime earth-bruneton Case over a black ground (albedo 0), observer 2 m, latlong, rgb:
-    the setup of Hillaire 2020's RMSE of Bruneton's model (``validate.paper_figures``)."""
+    """A daytime earth-bruneton Case over a black ground (albedo 0), observer 2 m, latlong, rgb.
+
+    The setup of Hillaire 2020's RMSE of Bruneton's model (``validate.paper_figures``).
+
+    Parameters
+    ----------
+    sun : float
+        The sun's elevation (deg).
+    width : int
+        The film's width (px).
+    spp : int
+        Samples per pixel of its reference.
+
+    Returns
+    -------
+    SuiteCase
+        The named Case.
+    """
     return suite_case("earth-bruneton", None, sun, 2.0, "latlong", "rgb", width, spp, albedo=0.0)
 
 
 def standard_suite(width: int = 128, spp: int = 256) -> list[SuiteCase]:
-    """The full standard suite (485 Cases): sky Cases ``width`` pixels wide, aerial Cases at
-    :data:`AERIAL_SIZES`, all at ``spp`` samples per pixel."""
+    """The full standard suite (485 Cases).
+
+    Parameters
+    ----------
+    width : int, optional
+        The sky Cases' film width (px), default 128; aerial Cases are at :data:`AERIAL_SIZES`.
+    spp : int, optional
+        Samples per pixel of every reference (default 256).
+
+    Returns
+    -------
+    list of SuiteCase
+        The Cases.
+    """
     return ([suite_case(a, t, s, h, p, m, width, spp)
-             for (a, t), s, h, p, m in product(ATMOSPHERES, SUN_ELEVATIONS, ALTITUDES, PROJECTIONS, MODES)]
+             for (a, t), s, h, p, m in product(ATMOSPHERES, SUN_ELEVATIONS, ALTITUDES, SKY_PROJECTIONS, MODES)]
             + [black_ground_case(s, width, spp) for s in BLACK_GROUND_SUN_ELEVATIONS] + aerial_suite(spp))
 
 
@@ -135,19 +307,33 @@ QUICK = (("earth-bruneton", None, 5.0, 2.0, "latlong", "rgb"),
          ("earth-preetham", 5.0, 20.0, 2.0, "latlong", "rgb"),
          ("earth-bruneton", None, 10.0, 2.0, "fisheye", "spectral"),
          ("mars", None, 40.0, 2.0, "latlong", "rgb"))
+#: Sun elevation (degrees) of the quick subset's black-ground Case.
 QUICK_BLACK_GROUND_SUN = 40.0
-"""Sun elevation (degrees) of the quick subset's black-ground Case."""
 #: (scene, atmosphere, turbidity, sun elevation, side, altitude, mode) and camera size of the quick
 #: subset's aerial Case: the distance ladder in a 128 × 8 strip (8 rows of 0.47° about the horizon,
-#: each panel about 3 pixels across), 9 s to render at 1024 spp on 2 cores (19 s with a cold Dr.Jit
-#: kernel cache).
+#: each panel about 3 pixels across), small enough for CI.
 QUICK_AERIAL = ("distance-ladder", "earth-bruneton", None, 15.0, "behind", 2.0, "rgb")
 QUICK_AERIAL_SIZE = (128, 8)
 
 
 def quick_suite(width: int = 48, spp: int = 1024) -> list[SuiteCase]:
-    """The quick subset at low resolution: the five Cases of :data:`QUICK` and one black-ground Case,
-    ``width`` pixels wide, and the aerial Case :data:`QUICK_AERIAL`, all at ``spp``."""
+    """The quick subset at low resolution, for ``skyref demo`` and CI.
+
+    The five Cases of :data:`QUICK` and one black-ground Case, ``width`` pixels wide, and the
+    aerial Case :data:`QUICK_AERIAL`.
+
+    Parameters
+    ----------
+    width : int, optional
+        The sky Cases' film width (px), default 48.
+    spp : int, optional
+        Samples per pixel of every reference (default 1024).
+
+    Returns
+    -------
+    list of SuiteCase
+        The Cases.
+    """
     return ([suite_case(*spec, width=width, spp=spp) for spec in QUICK]
             + [black_ground_case(QUICK_BLACK_GROUND_SUN, width, spp),
                aerial_suite_case(*QUICK_AERIAL, size=QUICK_AERIAL_SIZE, spp=spp)])

@@ -35,6 +35,7 @@ from skyref.scenes.case import Case, sun_direction
 from skyref.scenes.projection import pixel_directions, pixel_solid_angles
 from skyref.scenes.render import mean_and_stderr, pass_plan, pass_seed, single_thread
 
+#: How the sunlight references treat refraction, stored with them.
 REFRACTION = "ignored: straight rays through the spherical atmosphere (on Earth it lifts the horizon sun ~0.57°)"
 
 #: Radius (m) of the disk at the observer that carries the irradiance meter.
@@ -45,10 +46,30 @@ METER_PASSES = 16
 
 @dataclass(frozen=True)
 class DirectSun:
-    """The direct sun per elevation: ``transmittance`` (n, nλ) at ``wavelengths`` (nm),
-    ``irradiance`` (n, 3) at normal incidence in the mode's units and its u′v′ ``chromaticity``
-    (n, 2; NaN where no sunlight arrives). Rows are NaN where a model does not cover the elevation,
-    ``not_covered`` its reason per elevation (None where it covers it; empty for the exact sun)."""
+    """The direct sun per elevation; rows are NaN where a model does not cover the elevation.
+
+    Attributes
+    ----------
+    sun_elevation_deg : numpy.ndarray
+        Sun elevations (deg), shape (n,).
+    observer_altitude : float
+        The observer's altitude (m).
+    mode : str
+        "rgb" or "spectral".
+    wavelengths : numpy.ndarray
+        The mode's wavelengths (nm), shape (nλ,).
+    transmittance : numpy.ndarray
+        T, dimensionless in [0, 1], shape (n, nλ).
+    irradiance : numpy.ndarray
+        Irradiance at normal incidence in the mode's units (rgb: per unit top-of-atmosphere
+        irradiance; spectral: Rec.709 W m⁻²), shape (n, 3).
+    chromaticity : numpy.ndarray
+        Its CIE 1976 u′v′, shape (n, 2); NaN where no sunlight arrives.
+    refraction : str
+        How refraction is treated (``REFRACTION``).
+    not_covered : tuple of (str or None)
+        A model's reason per elevation (None where it covers it); empty for the exact sun.
+    """
 
     sun_elevation_deg: np.ndarray
     observer_altitude: float
@@ -63,9 +84,22 @@ class DirectSun:
 
 @dataclass(frozen=True)
 class HorizontalIrradiance:
-    """Irradiance (3,) on a horizontal surface at the observer in the mode's units (rgb: per unit
-    top-of-atmosphere irradiance; spectral: Rec.709 W m⁻²): global = direct + diffuse; ``stderr`` the
-    standard error of diffuse and global (direct is exact)."""
+    """Irradiance on a horizontal surface at the observer: global = direct + diffuse.
+
+    In the mode's units (rgb: per unit top-of-atmosphere irradiance, dimensionless; spectral:
+    Rec.709 W m⁻²), each shape (3,).
+
+    Attributes
+    ----------
+    global_horizontal : numpy.ndarray
+        E_g = E_b + E_d.
+    direct_horizontal : numpy.ndarray
+        E_b, exact.
+    diffuse_horizontal : numpy.ndarray
+        E_d, from the rendered sky.
+    stderr : numpy.ndarray
+        The standard error of diffuse and global.
+    """
 
     global_horizontal: np.ndarray
     direct_horizontal: np.ndarray
@@ -75,7 +109,29 @@ class HorizontalIrradiance:
 
 def sunlight_case(atmosphere: Any, sun_elevation_deg: float, observer_altitude: float = 2.0,
                   mode: str = "rgb") -> Case:
-    """The Case of the direct sun: the sun at azimuth 0 and a one-pixel camera looking at it."""
+    """The Case of the direct sun: the sun at azimuth 0 and a one-pixel camera looking at it.
+
+    Parameters
+    ----------
+    atmosphere : Atmosphere
+        The atmosphere.
+    sun_elevation_deg : float
+        The sun's elevation (deg), in [−90, 90].
+    observer_altitude : float, optional
+        The observer's altitude (m), default 2.
+    mode : str, optional
+        "rgb" (default) or "spectral".
+
+    Returns
+    -------
+    Case
+        The Case, with a ``directions`` camera.
+
+    Raises
+    ------
+    InputError
+        If a value is invalid (``Case``).
+    """
     elevation = math.radians(sun_elevation_deg)
     return Case(atmosphere, elevation, 0.0, observer_altitude, mode=mode,
                 camera={"projection": "directions", "directions": [sun_direction(elevation, 0.0).tolist()]})
@@ -91,6 +147,7 @@ def _direct_sun(cases: list[Case], transmittance: np.ndarray, not_covered: tuple
 
 
 def _elevations(sun_elevations_deg) -> np.ndarray:
+    """Sun elevations (deg) as a non-empty 1-D float array, or InputError."""
     elevations = np.atleast_1d(np.asarray(sun_elevations_deg, dtype=float))
     if elevations.ndim != 1 or elevations.size == 0:
         raise InputError("sun_elevations_deg", sun_elevations_deg, "must be a non-empty list of degrees")
@@ -98,7 +155,29 @@ def _elevations(sun_elevations_deg) -> np.ndarray:
 
 
 def direct_sun(atmosphere: Any, sun_elevations_deg, observer_altitude: float = 2.0, mode: str = "rgb") -> DirectSun:
-    """The exact direct sun (float64, refraction ignored) at each sun elevation (degrees, −90…90)."""
+    """The exact direct sun (float64, refraction ignored) at each sun elevation.
+
+    Parameters
+    ----------
+    atmosphere : Atmosphere
+        The atmosphere.
+    sun_elevations_deg : array_like
+        Sun elevations (deg), in [−90, 90], shape (n,).
+    observer_altitude : float, optional
+        The observer's altitude (m), default 2.
+    mode : str, optional
+        "rgb" (default) or "spectral".
+
+    Returns
+    -------
+    DirectSun
+        Transmittance, irradiance and chromaticity per elevation.
+
+    Raises
+    ------
+    InputError
+        If the elevations are not a non-empty list of degrees in range, or another value is invalid.
+    """
     cases = [sunlight_case(atmosphere, e, observer_altitude, mode) for e in _elevations(sun_elevations_deg)]
     mu_sun = np.array([math.sin(c.sun_elevation) for c in cases])
     return _direct_sun(cases, sun_transmittance(atmosphere, cases[0].wavelengths, observer_altitude, mu_sun))
@@ -106,10 +185,34 @@ def direct_sun(atmosphere: Any, sun_elevations_deg, observer_altitude: float = 2
 
 def model_direct_sun(model: Any, atmosphere: Any, sun_elevations_deg, observer_altitude: float = 2.0,
                      mode: str = "rgb") -> DirectSun:
-    """``direct_sun`` from a SUN model's ``sun_transmittance(case)``; NaN rows where it is NotCovered,
-    with its reasons in ``not_covered``. ModelError if the model raises or returns anything but
-    (nλ,) finite values ≥ 0, naming the sunlight Case as "sunlight ATMOSPHERE MODE, sun E°,
-    observer A m"."""
+    """``direct_sun`` from a SUN model's ``sun_transmittance(case)``.
+
+    Parameters
+    ----------
+    model : Any
+        A SUN model.
+    atmosphere : Atmosphere
+        The atmosphere.
+    sun_elevations_deg : array_like
+        Sun elevations (deg), in [−90, 90], shape (n,).
+    observer_altitude : float, optional
+        The observer's altitude (m), default 2.
+    mode : str, optional
+        "rgb" (default) or "spectral".
+
+    Returns
+    -------
+    DirectSun
+        NaN rows where the model is NotCovered, with its reasons in ``not_covered``.
+
+    Raises
+    ------
+    InputError
+        If an input is invalid.
+    ModelError
+        If the model raises or returns anything but (nλ,) finite values ≥ 0, naming the sunlight
+        Case as "sunlight ATMOSPHERE MODE, sun E°, observer A m".
+    """
     elevations = _elevations(sun_elevations_deg)
     cases = [sunlight_case(atmosphere, e, observer_altitude, mode) for e in elevations]
 
@@ -128,15 +231,29 @@ def model_direct_sun(model: Any, atmosphere: Any, sun_elevations_deg, observer_a
 
 
 def horizontal_weights(camera: dict) -> np.ndarray:
-    """w = ∫_pixel cos θ dΩ (sr) per pixel (H, W) over the upper hemisphere (0 elsewhere).
+    """Cosine-weighted solid angle w = ∫_pixel cos θ dΩ of each pixel over the upper hemisphere.
 
     latlong (even height, so the horizon is a row edge): exact, Δφ(sin²e_top − sin²e_bottom)/2 =
     Ω_pixel·sin e_centre·cos(Δe/2), Δe = π/H; a row's weights are equal, so any width is exact in
     azimuth. fisheye: Ω_pixel·cos θ_centre (midpoint in cos θ). A pixel value is a mean over the
     pixel, so Σ L·w is exact only where L is constant within each row (latlong) or pixel: the sky
-    brightening toward the horizon inside the lowest rows biases it high, falling as 1/rows² (measured
-    against a converged irradiancemeter, earth-bruneton, sun 30°, red/green: +3.8/+2.1 % at 8 rows per
-    hemisphere, +0.9/+0.5 % at 16, +0.3/+0.2 % at 32, < 0.1 % at 64; a 32×32 fisheye +0.3 % in red).
+    brightening toward the horizon inside the lowest rows biases it high, falling as 1/rows²
+    (benchmarks/README.md).
+
+    Parameters
+    ----------
+    camera : dict
+        A latlong (even height) or fisheye camera.
+
+    Returns
+    -------
+    numpy.ndarray
+        w (sr), shape (H, W); 0 below the horizon and outside the fisheye circle.
+
+    Raises
+    ------
+    InputError
+        If the projection is neither latlong nor fisheye, or a latlong height is odd.
     """
     if camera.get("projection") not in ("latlong", "fisheye"):
         raise InputError("projection", camera.get("projection"), "must be latlong or fisheye (the upper hemisphere)")
@@ -151,15 +268,46 @@ def horizontal_weights(camera: dict) -> np.ndarray:
 
 
 def diffuse_horizontal(weights: np.ndarray, radiance: np.ndarray) -> np.ndarray:
-    """Σ w·L (3,): the irradiance on a horizontal surface of the sky ``radiance`` (H, W, 3) with the
-    ``horizontal_weights``; pixels of weight 0 (below the horizon, outside a fisheye) are left out,
-    whatever they hold (a model's image may be NaN there)."""
+    """The irradiance Σ w·L on a horizontal surface of a sky image.
+
+    Pixels of weight 0 (below the horizon, outside a fisheye) are left out, whatever they hold (a
+    model's image may be NaN there).
+
+    Parameters
+    ----------
+    weights : numpy.ndarray
+        ``horizontal_weights`` (sr), shape (H, W).
+    radiance : numpy.ndarray
+        The sky's radiance in the mode's units, shape (H, W, 3).
+
+    Returns
+    -------
+    numpy.ndarray
+        E_d, the radiance's units × sr, shape (3,).
+    """
     return np.einsum("hw,hwc->c", weights, np.where(weights[..., None] > 0, radiance, 0.0))
 
 
 def horizontal_irradiance(case: Case, rendered: Any) -> HorizontalIrradiance:
-    """Global, direct and diffuse irradiance on a horizontal surface at the observer from a rendered
-    latlong or fisheye sky (``Rendered``: radiance and stderr (H, W, 3)); module docstring."""
+    """Global, direct and diffuse irradiance on a horizontal surface at the observer (module docstring).
+
+    Parameters
+    ----------
+    case : Case
+        The Case of the rendered sky, latlong (even height) or fisheye.
+    rendered : Any
+        A rendered latlong or fisheye sky (``Rendered``: radiance and stderr, shape (H, W, 3)).
+
+    Returns
+    -------
+    HorizontalIrradiance
+        E_g, E_b, E_d and the standard error, in the mode's irradiance units.
+
+    Raises
+    ------
+    InputError
+        If the camera is neither latlong nor fisheye, or a latlong height is odd.
+    """
     weights = horizontal_weights(case.camera)
     diffuse = diffuse_horizontal(weights, rendered.radiance)
     stderr = np.sqrt(np.einsum("hw,hwc->c", weights ** 2, rendered.stderr ** 2))
@@ -170,10 +318,13 @@ def horizontal_irradiance(case: Case, rendered: Any) -> HorizontalIrradiance:
 
 
 def _meter(case: Case, medium: Any) -> dict[str, Any]:
-    """A disk of METER_RADIUS at the observer facing up, carrying an irradiancemeter (1×1 film), inside
-    ``medium`` (its interior and exterior, and the sensor's) and invisible (null BSDF). ``medium`` is a
-    second instance of the scene's atmosphere (``sky_scene`` keeps its own): a path leaves it through the
-    top sphere into vacuum or continues in the scene's instance after a ground bounce, the same air."""
+    """A disk of METER_RADIUS at the observer facing up, carrying an irradiancemeter (1×1 film).
+
+    Inside ``medium`` (its interior and exterior, and the sensor's) and invisible (null BSDF).
+    ``medium`` is a second instance of the scene's atmosphere (``sky_scene`` keeps its own): a path
+    leaves it through the top sphere into vacuum or continues in the scene's instance after a ground
+    bounce, the same air.
+    """
     import mitsuba as mi
 
     from skyref.scenes.sky import SAMPLER, film
@@ -185,19 +336,43 @@ def _meter(case: Case, medium: Any) -> dict[str, Any]:
 
 
 def _irradiance_in_mode(image: np.ndarray, mode: str) -> np.ndarray:
-    """The film's pixel (3,) in the mode's units: as it is in rgb mode; Rec.709 of Mitsuba's relative XYZ
-    × ∫ȳ dλ in spectral mode (as ``scenes.render`` does)."""
+    """The film's pixel (3,) in the mode's units.
+
+    As it is in rgb mode; Rec.709 of Mitsuba's relative XYZ × ∫ȳ dλ in spectral mode (as
+    ``scenes.render`` does).
+    """
     pixel = image.reshape(-1)[:3]
     return pixel if mode == "rgb" else xyz_to_rec709(pixel * cie_y_normalisation())
 
 
 def irradiancemeter_diffuse(case: Case, spp: int, integrator: str = "volpathmis", seed: int = 0
                             ) -> tuple[np.ndarray, np.ndarray]:
-    """(diffuse irradiance (3,), standard error (3,)) at the observer, in the mode's irradiance units, from
-    Mitsuba's ``irradiancemeter`` on a tiny upward disk at the observer, in the sky scene of
-    ``scenes.sky.sky_scene`` with ``integrator`` (``scenes.sky.INTEGRATORS``; the stock ``volpathmis`` by
-    default). Only the sky: camera paths never hit the delta sun. ``spp`` in METER_PASSES passes, seeded as
-    ``scenes.render`` seeds them."""
+    """Diffuse irradiance at the observer from Mitsuba's ``irradiancemeter``, a cross-check of E_d.
+
+    The meter is a tiny upward disk at the observer, in the sky scene of ``scenes.sky.sky_scene``.
+    Only the sky: camera paths never hit the delta sun.
+
+    Parameters
+    ----------
+    case : Case
+        The Case; the observer must be inside the atmosphere.
+    spp : int
+        Samples, in METER_PASSES passes, seeded as ``scenes.render`` seeds them.
+    integrator : str, optional
+        One of ``scenes.sky.INTEGRATORS`` (default the stock ``volpathmis``).
+    seed : int, optional
+        The base seed, default 0.
+
+    Returns
+    -------
+    tuple of numpy.ndarray
+        (E_d, its standard error), in the mode's irradiance units, each shape (3,).
+
+    Raises
+    ------
+    InputError
+        If the observer is not inside the atmosphere, or a setting is invalid.
+    """
     import mitsuba as mi
 
     from skyref.plugins import use_mode

@@ -1,3 +1,5 @@
+"""``python -m skyref``: the command line (``skyref.cli.console``)."""
+
 from skyref.cli import console
 
 console()

@@ -1,4 +1,4 @@
-"""The ``skyref`` command line (CONTRACT.md).
+"""The ``skyref`` command line (docs/CONTRACT.md).
 
 Exit codes (``skyref.errors.EXIT_CODES``): 0 success; 1 a failed check or a regression; 2 bad
 input (``InputError``); 3 a model that raised or returned bad values (``ModelError``); 130 an
@@ -39,7 +39,7 @@ def _presets(args: argparse.Namespace) -> int:
 def _models(args: argparse.Namespace) -> int:
     import textwrap
 
-    from skyref.atmosphere.models import get_model, model_names
+    from skyref.validate.registry import get_model, model_names
 
     for name in model_names():
         model = get_model(name)
@@ -49,9 +49,11 @@ def _models(args: argparse.Namespace) -> int:
 
 
 def _check_model(args: argparse.Namespace) -> int:
-    """Run the model contract (``validate.contract``) on the model ``args.spec`` names:
-    one PASS/FAIL line per check, exit 1 if any fails."""
-    from skyref.atmosphere.models import get_model
+    """Run the model contract (``validate.contract``) on the model ``args.spec`` names.
+
+    One PASS/FAIL line per check, exit 1 if any fails.
+    """
+    from skyref.validate.registry import get_model
     from skyref.validate.contract import check_contract
 
     model = get_model(args.spec)
@@ -64,17 +66,22 @@ def _check_model(args: argparse.Namespace) -> int:
 
 
 def _named_models(names: list[str] | None, builtin: bool = True) -> list:
-    """The models ``--model`` names, or (unless ``builtin`` is False: ``--no-builtin``) every
-    built-in model: each checked (``base.check_model``), each once and no two of one name
-    (InputError otherwise), before any work."""
-    from skyref.atmosphere.models import BUILT_IN, get_model, unique_models
+    """The models ``--model`` names, or (unless ``builtin`` is False: ``--no-builtin``) every built-in model.
+
+    Each is checked (``base.check_model``), each once and no two of one name (InputError
+    otherwise), before any work.
+    """
+    from skyref.validate.registry import BUILT_IN, get_model, unique_models
 
     return unique_models([get_model(name) for name in names or (BUILT_IN if builtin else [])])
 
 
 def _image_models(names: list[str] | None, builtin: bool = True) -> list:
-    """The named models, or every built-in model, that draw skies or aerial perspective (the
-    image Cases: a model without what a Case needs is "not covered" there, with the reason)."""
+    """The named models, or every built-in model, that draw skies or aerial perspective.
+
+    They are scored on the image Cases: a model without what a Case needs is "not covered" there,
+    with the reason.
+    """
     from skyref.atmosphere.models.base import AERIAL, SKY
 
     return [m for m in _named_models(names, builtin) if m.capabilities & {SKY, AERIAL}]
@@ -88,8 +95,10 @@ def _sun_models(names: list[str] | None, builtin: bool = True) -> list:
 
 
 def _baseline(path: str | None) -> dict | None:
-    """The ``--baseline`` scores JSON, read and checked before any work (InputError if it is
-    missing or not a scores JSON), or None when none is given."""
+    """The ``--baseline`` scores JSON, read and checked before any work, or None when none is given.
+
+    InputError if it is missing or not a scores JSON.
+    """
     if path is None:
         return None
     from skyref.validate.regression import load_scores
@@ -98,8 +107,7 @@ def _baseline(path: str | None) -> dict | None:
 
 
 def _verdict(scores: dict, baseline: dict | None, path: str | None) -> int:
-    """Exit code of a regression check against the ``baseline`` scores read from ``path`` (0 when
-    none is given)."""
+    """Exit code of a regression check against the ``baseline`` scores read from ``path`` (0 when none is given)."""
     if baseline is None:
         return 0
     from skyref.validate.regression import regressions
@@ -113,8 +121,10 @@ def _verdict(scores: dict, baseline: dict | None, path: str | None) -> int:
 
 @contextmanager
 def _cluster(address: str | None) -> Iterator:
-    """A ``dask.distributed`` Client of the ``--scheduler`` at ``address``, connected before any work
-    (InputError within ``scenes.job.SCHEDULER_TIMEOUT`` seconds when none answers), or None."""
+    """A ``dask.distributed`` Client of the ``--scheduler`` at ``address``, connected before any work, or None.
+
+    InputError within ``scenes.job.SCHEDULER_TIMEOUT`` seconds when none answers.
+    """
     if address is None:
         yield None
         return
@@ -153,8 +163,10 @@ def _score(args: argparse.Namespace) -> int:
 
 
 def _validation_document(path: str | None, out: str) -> dict | None:
-    """The ``validation.json`` for the report: ``--validation FILE`` if given, else ``OUT/validation.json``
-    if there is one, else None; read before anything runs (InputError if unreadable)."""
+    """The ``validation.json`` for the report, read before anything runs (InputError if unreadable).
+
+    ``--validation FILE`` if given, else ``OUT/validation.json`` if there is one, else None.
+    """
     from skyref.validate.checks import read_validation
 
     if path is None and not (Path(out) / "validation.json").is_file():
@@ -203,8 +215,10 @@ def _run_suite(cases: list, out: str, models: list, images: str | None, quiet: b
 
 
 class _PassBars:
-    """A tqdm bar on stderr of the passes of the reference being rendered (with its ETA); off when
-    quiet or when stderr is not a terminal (CI logs keep only the per-Case lines)."""
+    """A tqdm bar on stderr of the passes of the reference being rendered (with its ETA).
+
+    Off when quiet or when stderr is not a terminal (CI logs keep only the per-Case lines).
+    """
 
     def __init__(self, quiet: bool):
         self.on = not quiet and sys.stderr.isatty()
@@ -228,8 +242,10 @@ class _PassBars:
 
 @contextmanager
 def _resumable(kept: Callable[[], str], resume: str) -> Iterator[None]:
-    """Turn an interruption (Ctrl-C: ``skyref.errors.interruption``) of the block into
-    ``Interrupted(kept(), resume)``: what finished work was kept and how to go on from it."""
+    """Turn an interruption (Ctrl-C: ``skyref.errors.interruption``) of the block into ``Interrupted(kept(), resume)``.
+
+    That says what finished work was kept and how to go on from it.
+    """
     try:
         yield
     except BaseException as error:
@@ -250,8 +266,11 @@ def _kept_passes(job_dir: Path) -> str:
 
 
 def _kept_references(folder: Path) -> str:
-    """What an interrupted suite or experiment kept: the finished references in its cache folder
-    and the finished passes of the one in progress (``validate.cache.kept_passes``)."""
+    """What an interrupted suite or experiment kept.
+
+    The finished references in its cache folder and the finished passes of the one in progress
+    (``validate.cache.kept_passes``).
+    """
     from skyref.validate.cache import kept_passes
 
     count = len(list(folder.glob("*.exr"))) if folder.is_dir() else 0
@@ -382,7 +401,7 @@ def _render(args: argparse.Namespace) -> int:
                 math.radians(args.sun_azimuth), altitude, camera, args.mode, args.scene)
     if args.spp is not None and args.target_error is not None:
         raise InputError("--target-error", args.target_error, "give --spp or --target-error, not both")
-    spp = (scene.spp if scene else 256) if args.spp is None and args.target_error is None else args.spp
+    spp = (scene.spp if scene else DEFAULT_SKY_SPP) if args.spp is None and args.target_error is None else args.spp
     check_pass_size(case.camera, pass_size(args.pass_spp) if spp is None else max(pass_plan(spp, args.pass_spp)))
     with _cluster(args.scheduler) as client, \
             _resumable(lambda: _kept_passes(job_dir), "rerun the same command to resume from them"):
@@ -401,6 +420,9 @@ def _render(args: argparse.Namespace) -> int:
     return 0
 
 
+#: Samples per pixel of a sky render unless --spp or --target-error is given (an aerial one takes
+#: its scene's, ``scenes.aerial.DEFAULT_VIEWS``).
+DEFAULT_SKY_SPP = 256
 #: The command-line option of each camera key, for the messages of ``check_camera``.
 CAMERA_OPTIONS = {"width": "--width", "height": "--height", "projection": "--projection", "fov_deg": "--fov",
                   "azimuth_deg": "--view-azimuth", "elevation_deg": "--view-elevation"}
@@ -418,9 +440,11 @@ def _print_convergence(rendered) -> None:
 
 
 def _job_progress(quiet: bool):
-    """A progress callback for ``render_job``: after each pass, its line (passes, error estimate,
-    ETA) on stderr — rewritten in place on a terminal, one line per pass when piped; None when
-    quiet."""
+    """A progress callback for ``render_job``, or None when quiet.
+
+    After each pass, its line (passes, error estimate, ETA) on stderr: rewritten in place on a
+    terminal, one line per pass when piped.
+    """
     if quiet:
         return None
     terminal = sys.stderr.isatty()
@@ -482,6 +506,13 @@ def _all_threads_argument(command: argparse.ArgumentParser) -> None:
 
 
 def parser() -> argparse.ArgumentParser:
+    """The ``skyref`` argument parser, its commands and options (docs/CONTRACT.md, "Command line").
+
+    Returns
+    -------
+    argparse.ArgumentParser
+        The parser; each command sets ``run``, the function that runs it.
+    """
     top = _Parser(prog="skyref", description="Reference skies and scores for sky models.")
     commands = top.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
@@ -577,6 +608,18 @@ def parser() -> argparse.ArgumentParser:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
+    """Run one ``skyref`` command; errors become one line on stderr and an exit code.
+
+    Parameters
+    ----------
+    argv : sequence of str, optional
+        The arguments (default: ``sys.argv[1:]``).
+
+    Returns
+    -------
+    int
+        The exit code (``skyref.errors.EXIT_CODES``; 1 also when Dr.Jit's LLVM backend is missing or too old).
+    """
     from skyref.plugins.llvm import LLVMError
 
     args = parser().parse_args(argv)
@@ -599,8 +642,10 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 
 def console() -> None:
-    """Entry point of the ``skyref`` console script. A reader that stops early (``| head``) ends the
-    output quietly, without a traceback."""
+    """Entry point of the ``skyref`` console script: exits with ``main``'s code.
+
+    A reader that stops early (``| head``) ends the output quietly, without a traceback.
+    """
     try:
         sys.exit(main())
     except BrokenPipeError:

@@ -1,7 +1,6 @@
-"""The error types the command line turns into one line and an exit code, and the small checks
-that raise them.
+"""The error types the command line turns into one line and an exit code, and the small checks that raise them.
 
-Exit codes (``EXIT_CODES``; CONTRACT.md): 0 success; 1 a failed check or a regression; 2 bad input
+Exit codes (``EXIT_CODES``; docs/CONTRACT.md): 0 success; 1 a failed check or a regression; 2 bad input
 (``InputError``); 3 a model that raised or returned bad values (``ModelError``); 130 an interruption
 (Ctrl-C: ``Interrupted``, saying what was kept and how to resume). The command line prints
 ``str(error)`` as a single line, without a traceback.
@@ -16,7 +15,17 @@ from typing import Any
 
 
 class InputError(ValueError):
-    """A user-supplied value is invalid. The message names the field and the value."""
+    """A user-supplied value is invalid: exit code 2. The message names the field and the value.
+
+    Parameters
+    ----------
+    field : str
+        The name of the input (a key, an option, a path in a file).
+    value : Any
+        The value given.
+    reason : str
+        What is wrong with it, and where useful the remedy.
+    """
 
     def __init__(self, field: str, value: Any, reason: str):
         self.field = field
@@ -26,15 +35,39 @@ class InputError(ValueError):
 
 
 def one_line(text: Any, limit: int = 300) -> str:
-    """``text`` as one line: its lines joined by " / ", cut to ``limit`` characters."""
+    """``text`` as one line: its lines joined by " / ", cut to ``limit`` characters.
+
+    Parameters
+    ----------
+    text : Any
+        The text (``str`` of it).
+    limit : int, optional
+        Most characters (default 300); a longer line ends in "...".
+
+    Returns
+    -------
+    str
+        The line.
+    """
     joined = " / ".join(part.strip() for part in str(text).splitlines() if part.strip())
     return joined if len(joined) <= limit else joined[:limit - 3] + "..."
 
 
 class ModelError(Exception):
-    """A model raised, or returned values that break its interface (``atmosphere.models.base``), on
-    one Case: exit code 3. ``what`` says what was wrong (the exception, or the shape got and
-    expected, or how many values were NaN or negative)."""
+    """A model raised, or returned values that break its interface (``atmosphere.models.base``), on one Case.
+
+    Exit code 3.
+
+    Parameters
+    ----------
+    model : str
+        The model's name.
+    case_id : str
+        The Case's id.
+    what : str
+        What was wrong: the exception, or the shape got and expected, or how many values were NaN
+        or negative (made one line).
+    """
 
     def __init__(self, model: str, case_id: str, what: str):
         self.model = model
@@ -44,8 +77,15 @@ class ModelError(Exception):
 
 
 class Interrupted(Exception):
-    """The work was interrupted (Ctrl-C): exit code 130. ``kept`` says what finished work was kept,
-    ``resume`` how to go on from it."""
+    """The work was interrupted (Ctrl-C): exit code 130.
+
+    Parameters
+    ----------
+    kept : str
+        What finished work was kept.
+    resume : str
+        How to go on from it.
+    """
 
     def __init__(self, kept: str, resume: str):
         self.kept = kept
@@ -58,8 +98,21 @@ EXIT_CODES = {InputError: 2, ModelError: 3, Interrupted: 130}
 
 
 def interruption(error: BaseException) -> bool:
-    """Whether ``error`` is a KeyboardInterrupt or was caused by one: Mitsuba's render turns the
-    KeyboardInterrupt of Ctrl-C into a RuntimeError whose ``__cause__`` it is."""
+    """Whether an error is a KeyboardInterrupt or was caused by one.
+
+    Mitsuba's render turns the KeyboardInterrupt of Ctrl-C into a RuntimeError whose ``__cause__``
+    it is; the chain of causes and contexts is followed.
+
+    Parameters
+    ----------
+    error : BaseException
+        The error.
+
+    Returns
+    -------
+    bool
+        True if a KeyboardInterrupt is in its chain.
+    """
     seen = set()
     while error is not None and id(error) not in seen:
         if isinstance(error, KeyboardInterrupt):
@@ -70,8 +123,26 @@ def interruption(error: BaseException) -> bool:
 
 
 def finite(field: str, value: Any) -> float:
-    """Return ``value`` as a float, or raise InputError if it is not a finite number (a bool or a
-    string, such as TOML's ``true`` or ``"1e3"``, is not a number)."""
+    """``value`` as a float, checked to be a finite number.
+
+    Parameters
+    ----------
+    field : str
+        The name the error message gives the value.
+    value : Any
+        The value.
+
+    Returns
+    -------
+    float
+        The value.
+
+    Raises
+    ------
+    InputError
+        If it is not a finite number (a bool or a string, such as TOML's ``true`` or ``"1e3"``, is
+        not a number).
+    """
     if isinstance(value, bool | str | bytes):
         raise InputError(field, value, "must be a number")
     try:
@@ -84,8 +155,25 @@ def finite(field: str, value: Any) -> float:
 
 
 def finite_text(field: str, text: str) -> float:
-    """The finite number that ``text`` spells (an environment variable, a plugin's string
-    property), or InputError."""
+    """The finite number that a text spells (an environment variable, a plugin's string property).
+
+    Parameters
+    ----------
+    field : str
+        The name the error message gives the text.
+    text : str
+        The text.
+
+    Returns
+    -------
+    float
+        The number.
+
+    Raises
+    ------
+    InputError
+        If the text is not a finite number.
+    """
     try:
         return finite(field, float(text))
     except ValueError:
@@ -93,7 +181,25 @@ def finite_text(field: str, text: str) -> float:
 
 
 def positive(field: str, value: Any) -> float:
-    """Return ``value`` as a float, or raise InputError unless it is finite and > 0."""
+    """``value`` as a float, checked to be finite and > 0.
+
+    Parameters
+    ----------
+    field : str
+        The name the error message gives the value.
+    value : Any
+        The value.
+
+    Returns
+    -------
+    float
+        The value.
+
+    Raises
+    ------
+    InputError
+        Unless it is a finite number > 0.
+    """
     x = finite(field, value)
     if x <= 0:
         raise InputError(field, value, "must be > 0")
@@ -101,7 +207,25 @@ def positive(field: str, value: Any) -> float:
 
 
 def non_negative(field: str, value: Any) -> float:
-    """Return ``value`` as a float, or raise InputError unless it is finite and >= 0."""
+    """``value`` as a float, checked to be finite and ≥ 0.
+
+    Parameters
+    ----------
+    field : str
+        The name the error message gives the value.
+    value : Any
+        The value.
+
+    Returns
+    -------
+    float
+        The value.
+
+    Raises
+    ------
+    InputError
+        Unless it is a finite number ≥ 0.
+    """
     x = finite(field, value)
     if x < 0:
         raise InputError(field, value, "must be >= 0")
@@ -109,7 +233,29 @@ def non_negative(field: str, value: Any) -> float:
 
 
 def in_range(field: str, value: Any, low: float, high: float, *, open_ends: bool = False) -> float:
-    """Return ``value`` as a float in [low, high] (or (low, high) with ``open_ends``)."""
+    """``value`` as a float, checked to lie in [low, high] (or (low, high) with ``open_ends``).
+
+    Parameters
+    ----------
+    field : str
+        The name the error message gives the value.
+    value : Any
+        The value.
+    low, high : float
+        The bounds, in the value's units.
+    open_ends : bool, optional
+        Exclude the bounds (default False).
+
+    Returns
+    -------
+    float
+        The value.
+
+    Raises
+    ------
+    InputError
+        Unless it is a finite number inside the range.
+    """
     x = finite(field, value)
     inside = low < x < high if open_ends else low <= x <= high
     if not inside:
@@ -120,8 +266,30 @@ def in_range(field: str, value: Any, low: float, high: float, *, open_ends: bool
 
 def table(x_field: str, xs: Any, y_field: str, ys: Any, *, minimum: int = 2,
           x_check=finite) -> tuple[tuple[float, ...], tuple[float, ...]]:
-    """A tabulated function's (xs, ys) as float tuples: at least ``minimum`` points, one y per x,
-    xs strictly increasing and passing ``x_check``, ys finite and >= 0; InputError otherwise."""
+    """A tabulated function's (xs, ys) as float tuples, checked.
+
+    Parameters
+    ----------
+    x_field, y_field : str
+        The names the error message gives the xs and the ys.
+    xs, ys : Any
+        The abscissae and values, any units.
+    minimum : int, optional
+        The fewest points (default 2).
+    x_check : callable, optional
+        ``x_check(field, x)`` checks and converts each x (default ``finite``).
+
+    Returns
+    -------
+    tuple of tuple of float
+        (xs, ys).
+
+    Raises
+    ------
+    InputError
+        Unless there are at least ``minimum`` points, one y per x, xs strictly increasing and
+        passing ``x_check``, ys finite and ≥ 0.
+    """
     xs_checked = tuple(x_check(x_field, x) for x in xs)
     ys_checked = tuple(non_negative(y_field, y) for y in ys)
     if len(xs_checked) < minimum or len(xs_checked) != len(ys_checked):
@@ -136,13 +304,16 @@ _REPR.maxlevel = 2
 
 
 class _Abbreviated:
-    """A table or array shown in a message by ``reprlib`` (a few items, then ``...``), so that a
-    misspelt ``[[constituents]]`` full of tabulated values still gives a short line."""
+    """A table or array shown in a message by ``reprlib`` (a few items, then ``...``).
+
+    So that a misspelt ``[[constituents]]`` full of tabulated values still gives a short line.
+    """
 
     def __init__(self, value: Any):
         self.value = value
 
     def __repr__(self) -> str:
+        """The value abbreviated by ``reprlib``."""
         return _REPR.repr(self.value)
 
 
@@ -152,18 +323,48 @@ def _shown(value: Any) -> Any:
 
 
 def nearest(name: Any, valid: Iterable[str]) -> str | None:
-    """The valid name nearest to ``name`` (difflib's close matches), or None if none is near."""
+    """The valid name nearest to a name (difflib's close matches).
+
+    Parameters
+    ----------
+    name : Any
+        The name given (a non-string has no near name).
+    valid : Iterable of str
+        The valid names.
+
+    Returns
+    -------
+    str or None
+        The nearest valid name, or None if none is near.
+    """
     near = difflib.get_close_matches(name, sorted(valid), n=1) if isinstance(name, str) else []
     return near[0] if near else None
 
 
 def checked_keys(data: Any, allowed: Iterable[str], where: str) -> dict[str, Any]:
-    """``data`` if it is a table (a dict) whose keys are all in ``allowed``, else InputError.
+    """A table (a dict), checked to have only allowed keys.
 
-    ``where`` is the table's path in the file: "" for the top level, ``planet``,
-    ``constituents[1].density`` (constituents counted from 0). The error names the first unknown
-    key in file order by its path (``planet.ground_albdo``) and the nearest allowed key, e.g.
-    ``planet.ground_albdo = 0.9: unknown key (did you mean ground_albedo?)``.
+    Parameters
+    ----------
+    data : Any
+        The table.
+    allowed : Iterable of str
+        The keys it may have.
+    where : str
+        The table's path in the file: "" for the top level, ``planet``,
+        ``constituents[1].density`` (constituents counted from 0).
+
+    Returns
+    -------
+    dict of str to Any
+        ``data`` itself.
+
+    Raises
+    ------
+    InputError
+        If ``data`` is not a table, or naming the first unknown key in file order by its path
+        (``planet.ground_albdo``) and the nearest allowed key, e.g.
+        ``planet.ground_albdo = 0.9: unknown key (did you mean ground_albedo?)``.
     """
     if not isinstance(data, dict):
         raise InputError(where or "atmosphere", _shown(data), "must be a table")
@@ -178,10 +379,29 @@ def checked_keys(data: Any, allowed: Iterable[str], where: str) -> dict[str, Any
 
 
 def typed_from_dict(data: Any, kinds: Mapping[str, type], where: str) -> Any:
-    """The object a typed table describes: ``kinds[data["type"]](**other keys)`` (a dataclass;
-    arrays become tuples). InputError if ``data`` is not a table, its type is not one of
-    ``kinds`` (``where.type``, with the nearest type), a key is not a field of that type
-    (``checked_keys``) or a field is missing (``where``)."""
+    """The object a typed table describes: ``kinds[data["type"]](**other keys)``.
+
+    Parameters
+    ----------
+    data : Any
+        The table, with a ``type`` key.
+    kinds : Mapping of str to type
+        Type name → dataclass; arrays of the table become tuples.
+    where : str
+        The table's path in the file (``checked_keys``).
+
+    Returns
+    -------
+    Any
+        The dataclass instance.
+
+    Raises
+    ------
+    InputError
+        If ``data`` is not a table, its type is not one of ``kinds`` (``where.type``, with the
+        nearest type), a key is not a field of that type (``checked_keys``) or a field is missing
+        (``where``).
+    """
     if not isinstance(data, dict):
         raise InputError(where, _shown(data), "must be a table")
     kind = data.get("type")

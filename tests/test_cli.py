@@ -61,7 +61,7 @@ def test_a_reader_that_stops_early_gets_no_traceback():
 
 def test_models_lists_every_model_with_its_capabilities(capsys):
     """``skyref models``: one entry per registered model, the real-time ones of issue 8 included."""
-    from skyref.atmosphere.models import model_names
+    from skyref.validate.registry import model_names
 
     assert main(["models"]) == 0
     out = capsys.readouterr().out

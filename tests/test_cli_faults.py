@@ -15,10 +15,10 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-import skyref.atmosphere.models as models_module
+import skyref.validate.registry as models_module
 import skyref.scenes.job as job_module
 import skyref.validate.suite as runner_module
-from skyref.atmosphere.models import get_model, register
+from skyref.validate.registry import get_model, register
 from skyref.atmosphere.models.base import checked_output
 from skyref.atmosphere.presets import load_atmosphere
 from skyref.cli import main

@@ -1,7 +1,7 @@
 """Aerial references scored term by term, the way an engine with a G-buffer composites them.
 
 An aerial Case (``case.scene``, built by ``scenes.aerial``) has a reference with the AOV channels
-of CONTRACT.md: ``depth.Z`` (m, +inf where the pixel sees no surface), ``surface.*`` (radiance
+of docs/CONTRACT.md: ``depth.Z`` (m, +inf where the pixel sees no surface), ``surface.*`` (radiance
 leaving the first surface toward the camera), ``transmittance.*`` of the view segment and
 ``inscatter.*`` (radiance scattered into it), each with its standard error, and
 R = surface·transmittance + inscatter per pixel. Its surface pixels are those with a finite
@@ -22,9 +22,7 @@ Every score gets the depth, so its ``by_mask`` also splits the surfaces into nea
 best-fit fog) is fitted first, by ``fitted_to`` with the distances and the surface radiance,
 to the reference radiance on the surface pixels: the least squares of its final image there,
 so that its score is a best case on the surfaces, where the aerial leaderboard ranks models.
-(Fitted to the two terms instead, fog's T and L errors no longer cancel in the composite: on the
-quick suite's ladder its final rrmse on the surfaces was 0.153, worse than the fixed
-``fog-exp``'s 0.148, against 0.064 fitted to the final image.)
+(Fitted to the two terms instead, fog's T and L errors would no longer cancel in the composite.)
 
 The Case's composite floor (``CaseResult.composite_floor``) is the reference's own decomposition
 recomposited, surface·transmittance + inscatter, scored against R on the surface pixels: the
@@ -32,9 +30,8 @@ error that no composite of a model's rgb T and L on this G-buffer avoids, so tha
 tell a model's error from it. In spectral mode it holds the reduction to Rec.709 (the product of
 two Rec.709 values is not the Rec.709 of the spectral product); in both modes the pixels whose
 footprint spans surfaces at different depths (the mean of a product is not the product of the
-means), which is all there is in rgb mode: rrmse 0.4 % on the quick suite's 128 × 8 ladder, from
-the pixels where a panel's foot meets the ground behind it, under that reference's noise (0.9 % at
-512 spp); 0.03 % on the pixels that see one panel wholly.
+means), which is all there is in rgb mode: the pixels where a panel's foot meets the ground behind
+it.
 
 The distance ladder's profile, for the report's distance plot: ``ladder_columns`` tells which
 ladder column (distance) each pixel sees wholly, and ``column_means``/``column_stderr`` average an
@@ -64,11 +61,14 @@ PANEL_DEPTH_TOLERANCE = 0.01
 
 
 class AerialReference:
-    """The decomposition of an aerial reference: ``depth`` (H, W) m (+inf: sky) and the
-    (mean, stderr) pairs ``surface``, ``transmittance``, ``inscatter``, each (H, W, 3) float64
-    in the Case's units, read from ``reference.channels``."""
+    """The decomposition of an aerial reference.
+
+    ``depth`` (H, W) m (+inf: sky) and the (mean, stderr) pairs ``surface``, ``transmittance``,
+    ``inscatter``, each (H, W, 3) float64 in the Case's units, read from ``reference.channels``.
+    """
 
     def __init__(self, reference: Any):
+        """Read the decomposition from ``reference.channels`` (InputError if an AOV is missing)."""
         aovs = channel_aovs(reference.channels)
         missing = [name for name in ("depth",) + TERMS if name not in aovs]
         if missing:
@@ -84,13 +84,34 @@ class AerialReference:
         return np.isfinite(self.depth)
 
     def composite(self) -> np.ndarray:
-        """surface·transmittance + inscatter (H, W, 3) of the reference's own means."""
+        """Recomposited radiance surface·transmittance + inscatter (H, W, 3) of the reference's own means."""
         return self.surface[0] * self.transmittance[0] + self.inscatter[0]
 
 
 def aerial_case(case_id: str, case: Any, reference: Any) -> CaseResult:
-    """The ``CaseResult`` of an aerial reference, before any model: every pixel of the view
-    scored, its decomposition, and its composite floor (module docstring)."""
+    """The ``CaseResult`` of an aerial reference, before any model.
+
+    Every pixel of the view scored, its decomposition, and its composite floor (module docstring).
+
+    Parameters
+    ----------
+    case_id : str
+        The Case's name.
+    case : Case
+        The aerial Case.
+    reference : Reference
+        Its reference, with the AOV channels.
+
+    Returns
+    -------
+    CaseResult
+        With ``aerial`` and ``composite_floor`` set, no model yet.
+
+    Raises
+    ------
+    InputError
+        If the reference lacks an AOV channel.
+    """
     directions, valid = pixel_directions(case.camera)
     result = CaseResult(case_id, case, reference, directions, valid, aerial=AerialReference(reference))
     result.composite_floor = scored(result, result.aerial.composite(), (reference.radiance, reference.stderr),
@@ -99,22 +120,71 @@ def aerial_case(case_id: str, case: Any, reference: Any) -> CaseResult:
 
 
 def surface_pixels(result: CaseResult) -> np.ndarray:
-    """(H, W) the valid pixels of an aerial result that see a surface."""
+    """(H, W) the valid pixels of an aerial result that see a surface.
+
+    Parameters
+    ----------
+    result : CaseResult
+        The aerial Case (``aerial_case``).
+
+    Returns
+    -------
+    numpy.ndarray
+        (H, W) bool.
+    """
     return result.valid & result.aerial.surfaces
 
 
 def scored(result: CaseResult, image: np.ndarray, reference: tuple[np.ndarray, np.ndarray],
            valid: np.ndarray, flip: bool = True) -> dict[str, Any]:
-    """``validate.metrics.score`` of ``image`` against ``reference`` (mean, stderr) on ``valid``,
-    with the aerial reference's depth (its near/mid/far masks); ``flip`` False skips FLIP."""
+    """``validate.metrics.score`` of ``image`` with the aerial reference's depth (its near/mid/far masks).
+
+    Parameters
+    ----------
+    result : CaseResult
+        The aerial Case (``aerial_case``).
+    image : numpy.ndarray
+        (H, W, 3) the image scored, in the units of ``reference``.
+    reference : tuple of numpy.ndarray
+        (mean, stderr), each (H, W, 3).
+    valid : numpy.ndarray
+        (H, W) bool, the scored pixels.
+    flip : bool
+        False skips FLIP.
+
+    Returns
+    -------
+    dict
+        The scores (``validate.metrics.score``).
+    """
     case = result.case
     return score(image, reference[0], reference[1], result.directions, valid, case.sun_direction, case.mode,
                  result.aerial.depth, flip=flip)
 
 
 def aerial_model_result(model: Any, result: CaseResult) -> ModelResult:
-    """Score one model on an aerial Case: its final image, transmittance and in-scattering (module
-    docstring); not covered, with the reason, without the AERIAL capability or where it says so."""
+    """Score one model on an aerial Case.
+
+    Its final image, transmittance and in-scattering (module docstring); not covered, with the reason,
+    without the AERIAL capability or where it says so.
+
+    Parameters
+    ----------
+    model : object
+        The model.
+    result : CaseResult
+        The aerial Case (``aerial_case``).
+
+    Returns
+    -------
+    ModelResult
+        Its final image and metrics, with its ``AerialTerms``.
+
+    Raises
+    ------
+    ModelError
+        If the model raises or returns bad values.
+    """
     if lacking(model, AERIAL):
         return ModelResult(model.name, None, not_covered=lacking(model, AERIAL))
     reference, buffers = result.reference, result.aerial
@@ -135,9 +205,28 @@ def aerial_model_result(model: Any, result: CaseResult) -> ModelResult:
 
 
 def fitted_model(model: Any, result: CaseResult) -> Any:
-    """``model``, or for a model that fits itself (``needs_reference``) the model it fits to the
-    reference radiance on the surface pixels, given their distances and surface radiance
-    (``fitted_to(radiance, case, directions, distance=, surface=)``)."""
+    """``model``, or for a model that fits itself (``needs_reference``) the model it fits.
+
+    It is fitted to the reference radiance on the surface pixels, given their distances and surface
+    radiance (``fitted_to(radiance, case, directions, distance=, surface=)``).
+
+    Parameters
+    ----------
+    model : object
+        The model.
+    result : CaseResult
+        The aerial Case (``aerial_case``).
+
+    Returns
+    -------
+    object
+        The model to evaluate.
+
+    Raises
+    ------
+    ModelError
+        If the fit raises.
+    """
     if not getattr(model, "needs_reference", False):
         return model
     surfaces, buffers = surface_pixels(result), result.aerial
@@ -147,10 +236,27 @@ def fitted_model(model: Any, result: CaseResult) -> Any:
 
 
 def model_terms(model: Any, result: CaseResult) -> tuple[np.ndarray, np.ndarray]:
-    """The model's (transmittance, in-scattered radiance), each (H, W, 3) in the Case's units, at the
-    reference's surface pixels and depths; NaN elsewhere. ModelError if the model raises or returns
-    bad values (``checked_output``: the transmittance finite, and ≥ 0 in rgb mode; the in-scattered
-    radiance as a sky's)."""
+    """The model's transmittance and in-scattered radiance at the reference's surface pixels and depths.
+
+    Parameters
+    ----------
+    model : object
+        A model with the AERIAL capability.
+    result : CaseResult
+        The aerial Case (``aerial_case``).
+
+    Returns
+    -------
+    tuple of numpy.ndarray
+        (transmittance, dimensionless; in-scattered radiance, the Case's units), each (H, W, 3), NaN off
+        the surface pixels.
+
+    Raises
+    ------
+    ModelError
+        If the model raises or returns bad values (``checked_output``: the transmittance finite, and ≥ 0
+        in rgb mode; the in-scattered radiance as a sky's).
+    """
     surfaces, case, case_id = surface_pixels(result), result.case, result.case_id
     transmittance, inscatter = np.full(result.directions.shape, np.nan), np.full(result.directions.shape, np.nan)
     with model_call(model, case_id, "aerial_perspective"):
@@ -168,9 +274,31 @@ def model_terms(model: Any, result: CaseResult) -> tuple[np.ndarray, np.ndarray]
 
 def final_image(model: Any, result: CaseResult, transmittance: np.ndarray,
                 inscatter: np.ndarray) -> tuple[np.ndarray, np.ndarray, str]:
-    """(image (H, W, 3), the pixels it scores (H, W), which they are): the reference's surface
-    through the model's terms, surface·T + L, and the model's sky on the sky pixels if it has one
-    that covers the Case; NaN where not scored."""
+    """The model's final image: the reference's surface through its terms, and its sky.
+
+    surface·T + L on the surface pixels, and the model's sky on the sky pixels if it has one that
+    covers the Case; NaN where not scored.
+
+    Parameters
+    ----------
+    model : object
+        The (fitted) model.
+    result : CaseResult
+        The aerial Case (``aerial_case``).
+    transmittance, inscatter : numpy.ndarray
+        The model's terms (``model_terms``), (H, W, 3).
+
+    Returns
+    -------
+    tuple
+        (image (H, W, 3) in the Case's units, the pixels it scores (H, W) bool, which they are: "surfaces
+        and sky" or "surfaces only: REASON").
+
+    Raises
+    ------
+    ModelError
+        If the model's sky raises or returns bad values.
+    """
     surfaces = surface_pixels(result)
     image = np.where(surfaces[..., None], result.aerial.surface[0] * transmittance + inscatter, np.nan)
     if SKY not in model.capabilities:
@@ -189,10 +317,25 @@ def final_image(model: Any, result: CaseResult, transmittance: np.ndarray,
 # --- the distance ladder's profile ----------------------------------------------------------
 
 def ladder_columns(case: Any, directions: np.ndarray, depth: np.ndarray) -> np.ndarray:
-    """(H, W) index of the distance-ladder column (0 … 7: ``scenes.aerial.LADDER_DISTANCES``) each
-    pixel sees wholly, −1 elsewhere: its centre's direction (H, W, 3) meets a panel
-    (``panel_index``) and its ``depth`` (H, W) m is within PANEL_DEPTH_TOLERANCE of the distance
-    to that panel along that direction."""
+    """Index of the distance-ladder column each pixel sees wholly.
+
+    A pixel sees a column wholly when its centre's direction meets a panel (``panel_index``) and its
+    depth is within PANEL_DEPTH_TOLERANCE of the distance to that panel along that direction.
+
+    Parameters
+    ----------
+    case : Case
+        A distance-ladder Case.
+    directions : numpy.ndarray
+        (H, W, 3) unit view directions of the pixels' centres.
+    depth : numpy.ndarray
+        (H, W) the reference's depth (m).
+
+    Returns
+    -------
+    numpy.ndarray
+        (H, W) int, the column (0 … 7: ``scenes.aerial.LADDER_DISTANCES``), −1 elsewhere.
+    """
     panels = ladder_panels(case)
     index = panel_index(panels, directions)
     hit = index >= 0
@@ -207,14 +350,38 @@ def ladder_columns(case: Any, directions: np.ndarray, depth: np.ndarray) -> np.n
 
 
 def column_means(columns: np.ndarray, image: np.ndarray) -> np.ndarray:
-    """(columns, 3) the mean of ``image`` (H, W, 3) over the pixels of each ladder column
-    (``ladder_columns``); NaN for a column without a pixel."""
+    """Mean of an image over the pixels of each ladder column (``ladder_columns``).
+
+    Parameters
+    ----------
+    columns : numpy.ndarray
+        (H, W) int, ``ladder_columns``.
+    image : numpy.ndarray
+        (H, W, 3), any units.
+
+    Returns
+    -------
+    numpy.ndarray
+        (columns, 3) in the image's units; NaN for a column without a pixel.
+    """
     return np.array([np.mean(image[columns == k], axis=0) if np.any(columns == k) else np.full(3, np.nan)
                      for k in range(len(LADDER_DISTANCES))])
 
 
 def column_stderr(columns: np.ndarray, stderr: np.ndarray) -> np.ndarray:
-    """(columns, 3) the standard error of ``column_means`` from per-pixel standard errors (H, W, 3),
-    the pixels' errors independent: √Σs²/n; NaN for a column without a pixel."""
+    """Standard error of ``column_means``, √Σs²/n, the pixels' errors independent.
+
+    Parameters
+    ----------
+    columns : numpy.ndarray
+        (H, W) int, ``ladder_columns``.
+    stderr : numpy.ndarray
+        (H, W, 3) per-pixel standard errors.
+
+    Returns
+    -------
+    numpy.ndarray
+        (columns, 3) in the units of ``stderr``; NaN for a column without a pixel.
+    """
     return np.array([np.sqrt(np.sum(stderr[columns == k] ** 2, axis=0)) / np.sum(columns == k)
                      if np.any(columns == k) else np.full(3, np.nan) for k in range(len(LADDER_DISTANCES))])

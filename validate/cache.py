@@ -31,8 +31,29 @@ from skyref.scenes.render import DEFAULT_INTEGRATOR, MIN_PASSES, Rendered, combi
 
 
 def cache_key(case: Case, integrator: str, max_depth: int, seed: int, aovs: bool = False) -> str:
-    """Hex SHA-256 of the canonical JSON of what determines a reference, apart from its spp; ``aovs``
-    (a sky Case with the integrator's AOVs) adds ``"aovs": true``, so keys without it are unchanged."""
+    """Hex SHA-256 of the canonical JSON of what determines a reference, apart from its spp.
+
+    ``aovs`` (a sky Case with the integrator's AOVs) adds ``"aovs": true``, so keys without it are
+    unchanged.
+
+    Parameters
+    ----------
+    case : Case
+        The Case.
+    integrator : str
+        The integrator ("fast" or a Mitsuba one).
+    max_depth : int
+        Path depth (−1: unbounded).
+    seed : int
+        Random seed.
+    aovs : bool
+        Whether a sky Case's reference has the integrator's AOVs.
+
+    Returns
+    -------
+    str
+        64 hexadecimal digits.
+    """
     content = {"case": case.to_dict(), "integrator": integrator, "max_depth": max_depth, "seed": seed}
     if aovs and case.scene is None:
         content["aovs"] = True
@@ -40,8 +61,19 @@ def cache_key(case: Case, integrator: str, max_depth: int, seed: int, aovs: bool
 
 
 def channel_aovs(channels: Mapping[str, np.ndarray]) -> dict[str, tuple[np.ndarray, np.ndarray]]:
-    """The AOVs in a reference's channels, name → (mean, stderr) as float64, (H, W, 3) from
-    ``NAME.R/G/B`` or (H, W, 1) from ``NAME.Z`` (``depth``), with ``stderr.NAME.*``."""
+    """The AOVs in a reference's channels, as (mean, stderr) pairs.
+
+    Parameters
+    ----------
+    channels : Mapping
+        The reference's channels, name → (H, W) array.
+
+    Returns
+    -------
+    dict
+        name → (mean, stderr) as float64, (H, W, 3) from ``NAME.R/G/B`` or (H, W, 1) from ``NAME.Z``
+        (``depth``), the stderr from ``stderr.NAME.*``.
+    """
     names = {c.split(".")[0] for c in channels if "." in c and not c.startswith("stderr.")}
     aovs = {}
     for name in names:
@@ -52,8 +84,19 @@ def channel_aovs(channels: Mapping[str, np.ndarray]) -> dict[str, tuple[np.ndarr
 
 
 def rendered_from(reference: Reference) -> Rendered:
-    """A reference read back from its file, as a ``Rendered`` that can be extended (its AOVs
-    from the ``NAME.*`` and ``stderr.NAME.*`` channels)."""
+    """A reference read back from its file, as a ``Rendered`` that can be extended.
+
+    Parameters
+    ----------
+    reference : Reference
+        The reference.
+
+    Returns
+    -------
+    Rendered
+        Its radiance, stderr, XYZ (spectral mode, else None), render record and AOVs (from the
+        ``NAME.*`` and ``stderr.NAME.*`` channels), float64.
+    """
     channels = reference.channels
     xyz = np.stack([channels[c] for c in "XYZ"], axis=-1).astype(np.float64) if "X" in channels else None
     return Rendered(reference.radiance.astype(np.float64), reference.stderr.astype(np.float64), xyz,
@@ -61,14 +104,52 @@ def rendered_from(reference: Reference) -> Rendered:
 
 
 def with_aovs(case: Case, aovs: bool = False) -> bool:
-    """Whether the reference of ``case`` is rendered with the integrator's AOVs: always for an aerial
-    Case (its scoring needs them: ``validate.aerial``), for a sky Case when ``aovs`` is asked for."""
+    """Whether the reference of ``case`` is rendered with the integrator's AOVs.
+
+    Always for an aerial Case (its scoring needs them: ``validate.aerial``), for a sky Case when
+    ``aovs`` is asked for.
+
+    Parameters
+    ----------
+    case : Case
+        The Case.
+    aovs : bool
+        Whether a sky Case's AOVs are asked for.
+
+    Returns
+    -------
+    bool
+        Whether the render has the AOVs.
+    """
     return aovs or case.scene is not None
 
 
 def render_missing(case: dict, spp: int, integrator: str, max_depth: int, seed: int, first_pass: int) -> Rendered:
-    """The render that completes a cached reference (``ReferenceCache.missing``): ``spp`` more
-    samples from pass ``first_pass`` on, from plain data: what a ``dask.distributed`` worker runs."""
+    """The render that completes a cached reference (``ReferenceCache.missing``).
+
+    ``spp`` more samples from pass ``first_pass`` on, from plain data: what a ``dask.distributed``
+    worker runs.
+
+    Parameters
+    ----------
+    case : dict
+        The Case as ``Case.to_dict()``.
+    spp : int
+        Samples per pixel to render.
+    integrator : str
+        The integrator ("fast" or a Mitsuba one).
+    max_depth : int
+        Path depth (−1: unbounded).
+    seed : int
+        Random seed.
+    first_pass : int
+        Number of the first pass (the passes already in the cache).
+
+    Returns
+    -------
+    Rendered
+        The extension (with the AOVs where ``with_aovs``).
+    """
     case = Case.from_dict(case)
     return render_case(case, spp, integrator, max_depth, seed, first_pass=first_pass, aovs=with_aovs(case))
 
@@ -76,11 +157,40 @@ def render_missing(case: dict, spp: int, integrator: str, max_depth: int, seed: 
 def render_resumable(case: Case, spp: int, integrator: str, max_depth: int, seed: int, first_pass: int,
                      job_dir: Path, progress: Callable[[int, int], None] | None = None, aovs: bool = False,
                      deterministic: bool = True) -> Rendered:
-    """What ``render_missing`` renders (bitwise, on one Dr.Jit thread), in the job folder ``job_dir``
-    (``scenes.job.render_job``): an interrupted render keeps its finished passes there and the next
-    call resumes from them; a folder left by another request (another first pass or pass size) is
-    emptied first. ``progress(done, total)`` in passes; ``deterministic`` False renders on every
-    Dr.Jit thread (``scenes.render.single_thread``)."""
+    """What ``render_missing`` renders (bitwise, on one Dr.Jit thread), pass by pass in a job folder.
+
+    The job folder ``job_dir`` (``scenes.job.render_job``): an interrupted render keeps its finished
+    passes there and the next call resumes from them; a folder left by another request (another first
+    pass or pass size) is emptied first.
+
+    Parameters
+    ----------
+    case : Case
+        The Case.
+    spp : int
+        Samples per pixel to render.
+    integrator : str
+        The integrator ("fast" or a Mitsuba one).
+    max_depth : int
+        Path depth (−1: unbounded).
+    seed : int
+        Random seed.
+    first_pass : int
+        Number of the first pass.
+    job_dir : Path
+        The job folder.
+    progress : callable, optional
+        ``progress(done, total)`` in passes.
+    aovs : bool
+        Whether a sky Case's AOVs are asked for (``with_aovs``).
+    deterministic : bool
+        False renders on every Dr.Jit thread (``scenes.render.single_thread``).
+
+    Returns
+    -------
+    Rendered
+        The render.
+    """
     def render() -> Rendered:
         return render_job(case, job_dir, integrator, max_depth, seed, spp=spp, first_pass=first_pass,
                           aovs=with_aovs(case, aovs), deterministic=deterministic,
@@ -93,9 +203,21 @@ def render_resumable(case: Case, spp: int, integrator: str, max_depth: int, seed
 
 
 def kept_passes(folder: str | Path) -> str:
-    """One line on the finished passes kept in a cache folder's job folders (the references in
-    progress when a run was interrupted), e.g. "3 finished passes of the reference in progress
-    kept in FOLDER/KEY.job"; "" when there are none."""
+    """One line on the finished passes kept in a cache folder's job folders.
+
+    Those are the references in progress when a run was interrupted.
+
+    Parameters
+    ----------
+    folder : str or Path
+        The cache folder.
+
+    Returns
+    -------
+    str
+        E.g. "3 finished passes of the reference in progress kept in FOLDER/KEY.job"; "" when there are
+        none.
+    """
     folder = Path(folder)
     counts = {job: len(finished_passes(job)) for job in sorted(folder.glob("*.job"))} if folder.is_dir() else {}
     counts = {job: count for job, count in counts.items() if count}
@@ -108,9 +230,11 @@ def kept_passes(folder: str | Path) -> str:
 
 
 class ReferenceCache:
-    """References in ``folder``, one EXR per key (``<key>.exr``), rendered here on one Dr.Jit thread
-    (bitwise reproducible) or, with ``deterministic`` False, on every thread (faster; the last bits
-    of the sums vary from run to run)."""
+    """References in ``folder``, one EXR per key (``<key>.exr``).
+
+    Rendered here on one Dr.Jit thread (bitwise reproducible) or, with ``deterministic`` False, on
+    every thread (faster; the last bits of the sums vary from run to run).
+    """
 
     def __init__(self, folder: str | Path, deterministic: bool = True):
         self.folder = Path(folder)
@@ -118,6 +242,7 @@ class ReferenceCache:
         self.folder.mkdir(parents=True, exist_ok=True)
 
     def path(self, key: str) -> Path:
+        """The EXR of the reference of ``key``."""
         return self.folder / f"{key[:24]}.exr"
 
     def job_folder(self, key: str) -> Path:
@@ -125,13 +250,16 @@ class ReferenceCache:
         return self.folder / f"{key[:24]}.job"
 
     def _lock(self, key: str):
+        """The lock held while the reference of ``key`` is rendered or written."""
         return locked(self.folder / f".{key[:24]}.lock")
 
     def _cached(self, path: Path) -> Reference | None:
+        """The reference at ``path``, None if there is none."""
         return read_reference(path) if path.is_file() else None
 
     @staticmethod
     def _todo(cached: Reference | None, spp: int) -> tuple[int, int] | None:
+        """(first pass, spp) still to render for ``spp`` samples, None if ``cached`` has them."""
         if cached is None:
             return 0, spp
         record = cached.render
@@ -141,14 +269,53 @@ class ReferenceCache:
 
     def missing(self, case: Case, spp: int, integrator: str = DEFAULT_INTEGRATOR, max_depth: int = -1,
                 seed: int = 0) -> tuple[int, int] | None:
-        """None if the cache holds ``case`` with at least ``spp`` samples, else (first pass, spp) of
-        the render that completes it (``render_missing``)."""
+        """The render still missing for ``case`` at ``spp`` samples per pixel.
+
+        Parameters
+        ----------
+        case : Case
+            The Case.
+        spp : int
+            Samples per pixel asked for.
+        integrator : str
+            The integrator ("fast" or a Mitsuba one).
+        max_depth : int
+            Path depth (−1: unbounded).
+        seed : int
+            Random seed.
+
+        Returns
+        -------
+        tuple of (int, int) or None
+            None if the cache holds ``case`` with at least ``spp`` samples, else (first pass, spp) of
+            the render that completes it (``render_missing``).
+        """
         return self._todo(self._cached(self.path(cache_key(case, integrator, max_depth, seed))), spp)
 
     def add(self, case: Case, more: Rendered, integrator: str = DEFAULT_INTEGRATOR, max_depth: int = -1,
             seed: int = 0) -> str:
-        """Store ``more`` (from ``render_missing``): the reference, or its extension combined with
-        the cached passes. Returns "rendered" or "extended"."""
+        """Store ``more`` (from ``render_missing``).
+
+        ``more`` is the reference, or its extension combined with the cached passes.
+
+        Parameters
+        ----------
+        case : Case
+            The Case.
+        more : Rendered
+            The render.
+        integrator : str
+            The integrator ("fast" or a Mitsuba one).
+        max_depth : int
+            Path depth (−1: unbounded).
+        seed : int
+            Random seed.
+
+        Returns
+        -------
+        str
+            "rendered" or "extended".
+        """
         key = cache_key(case, integrator, max_depth, seed)
         with self._lock(key):
             return self._store(key, case, more, self._cached(self.path(key)))
@@ -156,8 +323,30 @@ class ReferenceCache:
     def reference(self, case: Case, spp: int, integrator: str = DEFAULT_INTEGRATOR, max_depth: int = -1,
                   seed: int = 0, progress: Callable[[int, int], None] | None = None,
                   aovs: bool = False) -> tuple[Reference, str]:
-        """The reference of ``case`` with at least ``spp`` samples per pixel, and what was done:
-        "cached", "rendered" or "extended"; ``aovs``: with the integrator's AOV channels (fast only)."""
+        """The reference of ``case`` with at least ``spp`` samples per pixel, and what was done.
+
+        Parameters
+        ----------
+        case : Case
+            The Case.
+        spp : int
+            Samples per pixel asked for.
+        integrator : str
+            The integrator ("fast" or a Mitsuba one).
+        max_depth : int
+            Path depth (−1: unbounded).
+        seed : int
+            Random seed.
+        progress : callable, optional
+            ``progress(done, total)`` in passes of a render here.
+        aovs : bool
+            With the integrator's AOV channels (fast only).
+
+        Returns
+        -------
+        tuple of (Reference, str)
+            The reference, and "cached", "rendered" or "extended".
+        """
         key = cache_key(case, integrator, max_depth, seed, aovs)
         path = self.path(key)
         with self._lock(key):
@@ -172,8 +361,10 @@ class ReferenceCache:
             return read_reference(path), what
 
     def _store(self, key: str, case: Case, more: Rendered, cached: Reference | None) -> str:
-        """Write the reference of ``key`` (``more``, or ``cached`` extended by it), then remove its job
-        folder, whose passes are in the reference now (or, after a cluster's render, outdated)."""
+        """Write the reference of ``key`` (``more``, or ``cached`` extended by it), then remove its job folder.
+
+        The job folder's passes are in the reference now (or, after a cluster's render, outdated).
+        """
         write_rendered(self.path(key), case, more if cached is None else combined(rendered_from(cached), more))
         shutil.rmtree(self.job_folder(key), ignore_errors=True)
         return "rendered" if cached is None else "extended"

@@ -123,18 +123,57 @@ setCase();})();"""
 
 
 def encoded(image: np.ndarray, scale: float) -> str:
-    """``image`` × ``scale`` as little-endian float16 in base64 (module docstring); NaN stays NaN."""
+    """``image`` × ``scale`` as little-endian float16 in base64 (module docstring); NaN stays NaN.
+
+    Parameters
+    ----------
+    image : numpy.ndarray
+        Values in the Case's units, any shape.
+    scale : float
+        The exposure (1/radiance units); the product is clipped to ±FLOAT16_MAX.
+
+    Returns
+    -------
+    str
+        ASCII base64.
+    """
     values = np.clip(np.asarray(image, dtype=np.float64) * scale, -FLOAT16_MAX, FLOAT16_MAX)
     return base64.b64encode(values.astype("<f2").tobytes()).decode("ascii")
 
 
 def decoded(text: str, scale: float, shape: tuple[int, ...]) -> np.ndarray:
-    """The values :func:`encoded` holds, as float64 of ``shape`` in the Case's units (as the page reads it)."""
+    """The values :func:`encoded` holds, as the page reads them.
+
+    Parameters
+    ----------
+    text : str
+        :func:`encoded`'s base64.
+    scale : float
+        The exposure it was encoded with (1/radiance units).
+    shape : tuple of int
+        The image's shape.
+
+    Returns
+    -------
+    numpy.ndarray
+        float64 of ``shape`` in the Case's units.
+    """
     return np.frombuffer(base64.b64decode(text), dtype="<f2").astype(np.float64).reshape(shape) / scale
 
 
 def stride(width: int) -> int:
-    """The decimation step of an image ``width`` pixels wide (1 up to :data:`MAX_WIDTH`)."""
+    """The decimation step of an image ``width`` pixels wide (1 up to :data:`MAX_WIDTH`).
+
+    Parameters
+    ----------
+    width : int
+        Image width (pixels).
+
+    Returns
+    -------
+    int
+        The step, ≥ 1.
+    """
     return -(-width // MAX_WIDTH)
 
 
@@ -147,17 +186,44 @@ def _images(result, order: list[str]) -> list[tuple[str, np.ndarray]]:
 
 
 def budget_step(results: list, order: list[str]) -> int:
-    """The extra decimation step that keeps the whole comparison under :data:`MAX_BYTES` (1 when it fits:
-    the quick suite; 3 for the standard suite's 485 Cases)."""
+    """The extra decimation step that keeps the whole comparison under :data:`MAX_BYTES`.
+
+    Parameters
+    ----------
+    results : list of CaseResult
+        The run's results.
+    order : list of str
+        The models in the report's order.
+
+    Returns
+    -------
+    int
+        ≥ 1; 1 when it fits (the quick suite; 3 for the standard suite's 485 Cases).
+    """
     size = sum(BYTES_PER_PIXEL * (np.size(r.reference.radiance) // 3 // stride(np.shape(r.reference.radiance)[1]) ** 2)
                * (1 + len(_images(r, order))) for r in results)
     return max(1, math.ceil(math.sqrt(size / MAX_BYTES)))
 
 
 def case_data(result, order: list[str], extra_step: int = 1) -> dict[str, Any]:
-    """The data of one ``CaseResult`` for the page: id, size, stride, exposure (``scale``, 1/radiance
-    units), unit and channel names, the reference and every model of ``order`` with an image of the
-    reference's shape ([name, model − reference]), each from :func:`encoded`, NaN where it has no value."""
+    """The data of one ``CaseResult`` for the page.
+
+    Parameters
+    ----------
+    result : CaseResult
+        The Case.
+    order : list of str
+        The models in the report's order.
+    extra_step : int
+        Further decimation (``budget_step``).
+
+    Returns
+    -------
+    dict
+        id, size, stride, exposure (``scale``, 1/radiance units), unit and channel names, the reference and
+        every model of ``order`` with an image of the reference's shape ([name, model − reference]), each
+        from :func:`encoded`, NaN where it has no value.
+    """
     reference = np.asarray(result.reference.radiance, dtype=np.float64)
     step = stride(reference.shape[1]) * extra_step
     scale = plots.reference_exposure(result)
@@ -170,14 +236,40 @@ def case_data(result, order: list[str], extra_step: int = 1) -> dict[str, Any]:
 
 
 def data_json(results: list, order: list[str]) -> str:
-    """The JSON of every Case's :func:`case_data`, safe inside ``<script>`` (``<``, ``>``, ``&`` escaped)."""
+    """The JSON of every Case's :func:`case_data`, safe inside ``<script>`` (``<``, ``>``, ``&`` escaped).
+
+    Parameters
+    ----------
+    results : list of CaseResult
+        The run's results.
+    order : list of str
+        The models in the report's order.
+
+    Returns
+    -------
+    str
+        JSON.
+    """
     step = budget_step(results, order)
     text = json.dumps([case_data(result, order, step) for result in results], separators=(",", ":"))
     return text.replace("<", "\\u003c").replace(">", "\\u003e").replace("&", "\\u0026")
 
 
 def section(results: list, order: list[str]) -> str:
-    """The "Compare" section (module docstring); "" without Cases. :data:`SCRIPT` must follow it in the page."""
+    """The "Compare" section (module docstring); "" without Cases. :data:`SCRIPT` must follow it in the page.
+
+    Parameters
+    ----------
+    results : list of CaseResult
+        The run's results.
+    order : list of str
+        The models in the report's order.
+
+    Returns
+    -------
+    str
+        HTML.
+    """
     if not results:
         return ""
     return "\n".join([

@@ -49,12 +49,14 @@ from skyref.scenes.case import Case
 EARTHS = ("earth-bruneton", "earth-preetham")
 #: The atmosphere a model may not cover.
 OTHER_PLANET = "mars"
+#: The sun's elevation in every Case of the contract (rad): 30°, well above the horizon.
 SUN_ELEVATION = math.radians(30.0)
 #: How errors name the contract's Cases.
 CASE_ID = "contract"
 
 
 def _view(elevation_deg: float, azimuth_deg: float) -> list[float]:
+    """Unit view vector (observer frame) at an elevation and azimuth in degrees."""
     e, a = math.radians(elevation_deg), math.radians(azimuth_deg)
     return [math.cos(e) * math.cos(a), math.cos(e) * math.sin(a), math.sin(e)]
 
@@ -68,6 +70,7 @@ NAN_ROWS = {SKY: [2], AERIAL: [2, 4]}
 #: What each capability's output must be on the base Case and without air.
 VALID = {SKY: "shape (5, 3), finite, non-negative", AERIAL: "shapes (5, 3), finite, non-negative",
          SUN: "shape (nλ,), finite, >= 0"}
+#: What each capability's output must be without air.
 AIRLESS = {SKY: "black sky", AERIAL: "transmittance 1, no inscatter", SUN: "transmittance 1"}
 
 AIRLESS_TOLERANCE = 1e-9
@@ -85,15 +88,28 @@ class Check:
     detail: str
 
     def line(self) -> str:
+        """The check's line: PASS or FAIL, its name and detail."""
         return f"{'PASS' if self.passed else 'FAIL'} {self.name}: {self.detail}"
 
 
 def airless(like: Atmosphere) -> Atmosphere:
-    """The planet of ``like`` (radii, albedo 0) with no constituents: no air."""
+    """The planet of ``like`` (radii, albedo 0) with no constituents: no air.
+
+    Parameters
+    ----------
+    like : Atmosphere
+        The atmosphere whose planet is kept.
+
+    Returns
+    -------
+    Atmosphere
+        "no air", with no constituents.
+    """
     return Atmosphere("no air", like.ground_radius, like.top_radius, 0.0, ())
 
 
 def _case(atmosphere: Atmosphere, mode: str = "rgb") -> Case:
+    """The contract's Case of ``atmosphere`` in ``mode``: sun at SUN_ELEVATION, observer at 2 m."""
     return Case(atmosphere, SUN_ELEVATION, mode=mode)
 
 
@@ -110,8 +126,7 @@ def _fitted(model: Any, case: Case) -> Any:
 
 
 def _call(model: Any, case: Case, capability: str, fit: bool = True) -> Any:
-    """What ``capability``'s method of ``model`` (``fit``: fitted first, if it needs a reference)
-    returns on ``case``."""
+    """What ``capability``'s method of ``model`` returns on ``case`` (``fit``: fitted first, if it needs one)."""
     target = _fitted(model, case) if fit else model
     if capability == SKY:
         return target.sky_radiance(case, DIRECTIONS)
@@ -137,8 +152,11 @@ def _per_direction(model: Any, method: str, values: Any, capability: str, negati
 
 
 def _checked(model: Any, case: Case, capability: str, values: Any) -> dict[str, np.ndarray]:
-    """The named outputs of ``values``: {"radiance"}, {"transmittance", "inscatter"} or {"sun"},
-    checked (``base.checked_output``; ModelError if they break its rules)."""
+    """The named outputs of ``values``.
+
+    {"radiance"}, {"transmittance", "inscatter"} or {"sun"}, checked (``base.checked_output``;
+    ModelError if they break its rules).
+    """
     method, mode = METHODS[capability], case.mode
     if capability == SUN:
         return {"sun": checked_output(model, CASE_ID, method, values, (len(case.wavelengths),))}
@@ -162,6 +180,7 @@ class _Outcome:
 
 
 def _outcome(model: Any, case: Case, capability: str, fit: bool = True) -> _Outcome:
+    """The ``_Outcome`` of ``capability``'s method of ``model`` on ``case``."""
     try:
         with model_call(model, CASE_ID, METHODS[capability]):
             values = _call(model, case, capability, fit)
@@ -231,8 +250,10 @@ def _luminance_ratios(rgb: dict[str, np.ndarray], spectral: dict[str, np.ndarray
 
 def _consistency(rgb: dict[str, np.ndarray], spectral: dict[str, np.ndarray],
                  atmosphere: Atmosphere) -> tuple[bool, str]:
-    """(agree, detail): whether every spectral/rgb luminance ratio is within LUMINANCE_TOLERANCE of 1,
-    with the worst one."""
+    """Whether every spectral/rgb luminance ratio is within LUMINANCE_TOLERANCE of 1, with the worst one.
+
+    Returns (agree, detail).
+    """
     ratios = _luminance_ratios(rgb, spectral, atmosphere)
     worst = max(((part, float(r)) for part, ratio in ratios.items() for r in ratio), key=lambda pr: abs(pr[1] - 1.0),
                 default=("nothing", 1.0))
@@ -252,8 +273,10 @@ def _verdict(name: str, outcome: _Outcome, rule, passed_detail: str, covered_pas
 
 
 def _base_atmosphere(model: Any, capabilities: list[str]) -> tuple[Atmosphere | None, dict[str, _Outcome], str]:
-    """The first of EARTHS the model covers with every capability in rgb mode, its rgb outcomes
-    and the reasons it did not cover the others."""
+    """The first of EARTHS the model covers with every capability in rgb mode.
+
+    Returns it (None if none), its rgb outcomes and the reasons it did not cover the others.
+    """
     reasons = []
     outcomes = {}
     for name in EARTHS:
@@ -267,8 +290,20 @@ def _base_atmosphere(model: Any, capabilities: list[str]) -> tuple[Atmosphere | 
 
 
 def check_contract(model: Any) -> list[Check]:
-    """The contract's checks of ``model`` (module docstring), in a fixed order: per capability the
-    base Case's rules in rgb and spectral mode, then no air, then Mars."""
+    """The contract's checks of ``model`` (module docstring), in a fixed order.
+
+    Per capability the base Case's rules in rgb and spectral mode, then no air, then Mars.
+
+    Parameters
+    ----------
+    model : object
+        A model (``atmosphere.models.base``'s protocols) with its ``capabilities``.
+
+    Returns
+    -------
+    list of Check
+        Every check, passed or not; a model's errors are failed checks, not exceptions.
+    """
     capabilities = [c for c in (SKY, AERIAL, SUN) if c in model.capabilities]
     fitted = bool(getattr(model, "needs_reference", False))
     checks = [_unfitted(model, capabilities[0])] if fitted else []
@@ -312,8 +347,20 @@ def _unfitted(model: Any, capability: str) -> Check:
 
 
 def contract_failures(model: Any) -> list[str]:
-    """The lines of the failed checks of ``check_contract(model)`` (empty if the model keeps the
-    contract), each naming the model: ``assert not contract_failures(MY_MODEL)`` in a test."""
+    """The lines of the failed checks of ``check_contract(model)``, each naming the model.
+
+    Use ``assert not contract_failures(MY_MODEL)`` in a test.
+
+    Parameters
+    ----------
+    model : object
+        A model.
+
+    Returns
+    -------
+    list of str
+        Empty if the model keeps the contract.
+    """
     return [f"{model_name(model)}: {check.line()}" for check in check_contract(model) if not check.passed]
 
 

@@ -24,15 +24,52 @@ from skyref.validate.results import CaseResult, ModelResult
 
 
 def scored_pixels(camera: dict[str, Any]) -> tuple[np.ndarray, np.ndarray]:
-    """(directions (H, W, 3), valid (H, W)): the view's pixels at or above the horizon."""
+    """The view's pixels at or above the horizon.
+
+    Parameters
+    ----------
+    camera : dict
+        The Case's camera (``scenes.projection``).
+
+    Returns
+    -------
+    tuple of numpy.ndarray
+        (directions (H, W, 3) unit view directions in the observer frame, NaN where not a pixel;
+        valid (H, W) bool).
+    """
     directions, mask = pixel_directions(camera)
     return directions, mask & (np.nan_to_num(directions[..., 2], nan=-1.0) >= 0.0)
 
 
 def model_image(model: Any, case: Any, reference: Any, directions: np.ndarray, valid: np.ndarray,
                 case_id: str = "(no id)") -> np.ndarray:
-    """The model's (H, W, 3) image of the Case, NaN off ``valid``; ModelError (naming ``case_id``) if
-    the model raises or returns bad values (module docstring)."""
+    """The model's image of the Case, NaN off ``valid``.
+
+    Parameters
+    ----------
+    model : object
+        A sky model (``atmosphere.models``); one with ``needs_reference`` is fitted first.
+    case : Case
+        The Case.
+    reference : Reference
+        Its reference (what a fitted model is fitted to).
+    directions : numpy.ndarray
+        (H, W, 3) unit view directions (observer frame).
+    valid : numpy.ndarray
+        (H, W) bool, the pixels to evaluate.
+    case_id : str
+        The Case's name in errors.
+
+    Returns
+    -------
+    numpy.ndarray
+        (H, W, 3) radiance in the Case's units, NaN off ``valid``.
+
+    Raises
+    ------
+    ModelError
+        Naming ``case_id`` if the model raises or returns bad values (module docstring).
+    """
     fitted = model
     if getattr(model, "needs_reference", False):
         with model_call(model, case_id, "fitted_to"):
@@ -45,8 +82,30 @@ def model_image(model: Any, case: Any, reference: Any, directions: np.ndarray, v
 
 
 def model_result(model: Any, result: CaseResult, image: np.ndarray | None = None) -> ModelResult:
-    """Score one model on one Case (``image`` given: score that image, e.g. from an engine, against
-    the reference radiance on every valid pixel)."""
+    """Score one model on one Case.
+
+    Parameters
+    ----------
+    model : object
+        The model (its ``name`` names the result).
+    result : CaseResult
+        The Case, its reference and its scored pixels.
+    image : numpy.ndarray, optional
+        An image to score instead of the model's (e.g. from an engine), (H, W, 3) in the Case's units,
+        against the reference radiance on every valid pixel.
+
+    Returns
+    -------
+    ModelResult
+        Its image, metrics (``validate.metrics.score``) and seconds, or its reason for not covering.
+
+    Raises
+    ------
+    ModelError
+        If the model raises or returns bad values.
+    InputError
+        If a given ``image`` breaks ``validate.metrics.check_model_image``.
+    """
     if image is None and result.aerial is not None:
         return aerial_model_result(model, result)
     if image is None and lacking(model, SKY):
@@ -67,9 +126,29 @@ def model_result(model: Any, result: CaseResult, image: np.ndarray | None = None
 
 
 def checked_reference(case: Any, reference: Any) -> Any:
-    """``reference`` if its pixels fit its Case's camera and no radiance is one no spectrum gives
+    """``reference``, checked against its Case.
+
+    Its pixels must fit its Case's camera and no radiance may be one no spectrum gives
     (``atmosphere.models.base.negative_radiance``: a negative channel in rgb mode, a negative CIE
-    X, Y or Z in spectral mode); InputError naming the file and the first such pixel otherwise."""
+    X, Y or Z in spectral mode).
+
+    Parameters
+    ----------
+    case : Case
+        The Case.
+    reference : Reference
+        Its reference.
+
+    Returns
+    -------
+    Reference
+        ``reference``.
+
+    Raises
+    ------
+    InputError
+        Naming the file and the first such pixel otherwise.
+    """
     where = str(getattr(reference, "path", "reference"))
     camera = projection(case.camera)
     if reference.radiance.shape[:2] != (camera.height, camera.width):
@@ -87,7 +166,31 @@ def checked_reference(case: Any, reference: Any) -> Any:
 
 
 def case_result(case_id: str, case: Any, reference: Any, models: list[Any]) -> CaseResult:
-    """Every model scored on one reference (``checked_reference`` first)."""
+    """Every model scored on one reference (``checked_reference`` first).
+
+    Parameters
+    ----------
+    case_id : str
+        The Case's name.
+    case : Case
+        The Case.
+    reference : Reference
+        Its reference.
+    models : list
+        The models to score.
+
+    Returns
+    -------
+    CaseResult
+        The Case with each model's ``ModelResult``.
+
+    Raises
+    ------
+    InputError
+        If the reference does not fit its Case.
+    ModelError
+        If a model raises or returns bad values.
+    """
     checked_reference(case, reference)
     if case.scene is not None:
         result = aerial_case(case_id, case, reference)

@@ -28,7 +28,11 @@ from skyref.scenes.case import sun_direction
 
 @dataclass(frozen=True)
 class PathSamples:
-    """``radiance`` (n, channels) per path, sr⁻¹ per unit sun irradiance; ``factors`` (n, kinds)."""
+    """Per-path samples of the fast integrator.
+
+    ``radiance`` (n, channels) per path, sr⁻¹ per unit sun irradiance; ``factors`` (n, kinds), the
+    largest factor of each kind of ``plugins.fast.FACTORS`` the path met.
+    """
 
     radiance: np.ndarray
     factors: np.ndarray
@@ -37,8 +41,32 @@ class PathSamples:
 def path_samples(atmosphere: Atmosphere, sun_elevation_deg: float, view: tuple[float, float], n: int,
                  proposal: str = "sunlit", seed: int = 0, observer_altitude: float = 2.0,
                  max_depth: int = -1) -> PathSamples:
-    """n independent paths of the fast integrator along the view (elevation, azimuth in degrees;
-    the sun at azimuth 0), rgb mode, the atmosphere's ground albedo, no scene shapes."""
+    """Independent paths of the fast integrator along one view, rgb mode, no scene shapes.
+
+    Parameters
+    ----------
+    atmosphere : Atmosphere
+        The atmosphere (its ground albedo is used).
+    sun_elevation_deg : float
+        Sun elevation (deg); the sun is at azimuth 0.
+    view : tuple of (float, float)
+        The view's (elevation, azimuth) (deg).
+    n : int
+        Number of paths.
+    proposal : str
+        The fast integrator's distance proposal.
+    seed : int
+        Random seed.
+    observer_altitude : float
+        Observer altitude (m).
+    max_depth : int
+        Path depth (−1: unbounded).
+
+    Returns
+    -------
+    PathSamples
+        Each path's radiance and largest factors.
+    """
     import drjit as dr
     import mitsuba as mi
 
@@ -63,14 +91,41 @@ def path_samples(atmosphere: Atmosphere, sun_elevation_deg: float, view: tuple[f
 
 
 def largest_share(radiance: np.ndarray) -> np.ndarray:
-    """max_i L_i / Σ_i L_i per channel (0 where the sum is 0)."""
+    """Largest single-sample share max_i L_i / Σ_i L_i per channel (0 where the sum is 0).
+
+    Parameters
+    ----------
+    radiance : numpy.ndarray
+        (n, channels) per-path radiance.
+
+    Returns
+    -------
+    numpy.ndarray
+        (channels,), dimensionless in [0, 1].
+    """
     total = radiance.sum(axis=0)
     return np.where(total > 0, radiance.max(axis=0) / np.where(total > 0, total, 1.0), 0.0)
 
 
 def tail(samples: PathSamples, top: int = 8) -> dict:
-    """Mean, relative standard error and largest share per channel; the factors' medians over all
-    paths and over the ``top`` paths of largest share (their worst channel)."""
+    """Mean, relative standard error and largest share per channel.
+
+    The factors' medians over all paths and over the ``top`` paths of largest share (their worst
+    channel).
+
+    Parameters
+    ----------
+    samples : PathSamples
+        The paths.
+    top : int
+        How many paths of largest share the ``top_factors`` medians cover.
+
+    Returns
+    -------
+    dict
+        {"mean" (channels,) sr⁻¹ per unit sun irradiance, "relative_stderr", "largest_share" (channels,)
+        dimensionless, "median_factors", "top_factors" (factor name → median)}.
+    """
     from skyref.plugins.fast import FACTORS
 
     L = samples.radiance

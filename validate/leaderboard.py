@@ -39,26 +39,33 @@ from skyref.validate import metrics as metrics_module
 
 
 def main_metrics() -> tuple[str, ...]:
-    """The metrics of the leaderboard, in column order: those of ``metrics.REGISTRY`` marked
-    ``leaderboard``, in its order."""
+    """The metrics of the leaderboard, in column order.
+
+    Those of ``metrics.REGISTRY`` marked ``leaderboard``, in its order.
+    """
     return tuple(metric.name for metric in metrics_module.REGISTRY if metric.leaderboard)
 
 
 def aerial_main_metrics() -> tuple[str, ...]:
-    """The metrics of the aerial leaderboard, in column order: per part of ``metrics.AERIAL_PARTS``,
-    ``<part>_<name>`` for each metric of ``metrics.REGISTRY`` that lists the part in its ``aerial``."""
+    """The metrics of the aerial leaderboard, in column order.
+
+    Per part of ``metrics.AERIAL_PARTS``, ``<part>_<name>`` for each metric of ``metrics.REGISTRY`` that
+    lists the part in its ``aerial``.
+    """
     return tuple(f"{part}_{metric.name}" for part in metrics_module.AERIAL_PARTS
                  for metric in metrics_module.REGISTRY if part in metric.aerial)
 
 
 MAIN_METRICS = main_metrics()
-"""The metrics of the leaderboard, in column order (CONTRACT.md, "Scores JSON"); derived from the registry."""
+"""The metrics of the leaderboard, in column order (docs/CONTRACT.md, "Scores JSON"); derived from the registry."""
 
 AERIAL_METRICS = aerial_main_metrics()
 """The metrics of the aerial leaderboard, in column order (``aerial_metrics``); derived from the registry."""
 
 NOISE_FLOOR_PREFIX = "noise_floor_"
+"""Prefix of a metric's noise floor key in a scores block."""
 SIGNIFICANT_PREFIX = "significant_"
+"""Prefix of a metric's significance flag in a scores block."""
 NOT_SCORED = "not scored"
 """The reason shown for a model that is absent from a Case's results."""
 
@@ -67,7 +74,18 @@ NOT_SIGNIFICANT_MARK = "~"
 
 
 def number(value: Any) -> float | None:
-    """``value`` as a finite float, or None (None, bools, non-numbers, NaN and ±inf)."""
+    """``value`` as a finite float, or None.
+
+    Parameters
+    ----------
+    value : object
+        Anything.
+
+    Returns
+    -------
+    float or None
+        None for None, bools, non-numbers, NaN and ±inf.
+    """
     if value is None or isinstance(value, bool):
         return None
     try:
@@ -78,8 +96,19 @@ def number(value: Any) -> float | None:
 
 
 def description(key: str) -> str:
-    """What a leaderboard column holds, with its units: the registered metric's description, for
-    an aerial one (``final_rrmse``) prefixed by its part's; "" for a metric not registered."""
+    """What a leaderboard column holds, with its units.
+
+    Parameters
+    ----------
+    key : str
+        A column: a metric's name, or an aerial one's ``<part>_<name>``.
+
+    Returns
+    -------
+    str
+        The registered metric's description, for an aerial one (``final_rrmse``) prefixed by its part's;
+        "" for a metric not registered.
+    """
     described = {metric.name: metric.description for metric in metrics_module.REGISTRY}
     if key in described:
         return described[key]
@@ -90,8 +119,22 @@ def description(key: str) -> str:
 
 
 def metric_names(metrics: dict[str, Any], main: tuple[str, ...] | None = None) -> list[str]:
-    """The numeric top-level metric keys of one model's metrics that are neither noise
-    floors nor significance flags, the ``main`` ones (default :func:`main_metrics`) first."""
+    """The numeric top-level metric keys of one model's metrics, the ``main`` ones first.
+
+    Neither noise floors nor significance flags.
+
+    Parameters
+    ----------
+    metrics : dict
+        One model's metrics (a scores block).
+    main : tuple of str, optional
+        The main metrics (default :func:`main_metrics`).
+
+    Returns
+    -------
+    list of str
+        ``main``, then the other keys sorted.
+    """
     main = main_metrics() if main is None else main
     extra = [key for key, value in metrics.items()
              if isinstance(key, str) and key not in main and number(value) is not None
@@ -100,11 +143,23 @@ def metric_names(metrics: dict[str, Any], main: tuple[str, ...] | None = None) -
 
 
 def aerial_metrics(model: Any) -> dict[str, Any]:
-    """One model's metrics on an aerial Case as the aerial leaderboard reads them: each key k of the
-    final image's ``surfaces`` block, of its transmittance's and of its in-scattering's metrics
-    as ``final_k``, ``transmittance_k``, ``inscatter_k`` (``noise_floor_final_k`` for
-    ``noise_floor_k``, ``significant_final_k`` for ``significant_k``); an image without its terms
-    (an engine's) has the final ones only."""
+    """One model's metrics on an aerial Case as the aerial leaderboard reads them.
+
+    Each key k of the final image's ``surfaces`` block, of its transmittance's and of its
+    in-scattering's metrics as ``final_k``, ``transmittance_k``, ``inscatter_k``
+    (``noise_floor_final_k`` for ``noise_floor_k``, ``significant_final_k`` for ``significant_k``); an
+    image without its terms (an engine's) has the final ones only.
+
+    Parameters
+    ----------
+    model : ModelResult
+        The model's result on an aerial Case.
+
+    Returns
+    -------
+    dict
+        The flattened metrics.
+    """
     final, transmittance, inscatter = metrics_module.AERIAL_PARTS
     parts = {final: (model.metrics.get("by_mask") or {}).get("surfaces") or {}}
     if model.aerial is not None:
@@ -118,21 +173,39 @@ def aerial_metrics(model: Any) -> dict[str, Any]:
 
 
 def leaderboard(results: list) -> dict[str, Any]:
-    """Summarise the sky Cases of ``results`` (a list of ``CaseResult``) per model (module docstring).
+    """Summarise the sky Cases of ``results`` per model (module docstring).
 
-    Returns ``{"cases": number of Cases, "metrics": list(main_metrics()), "models": [entry, ...]}``,
-    each entry ``{"name", "covered", "not_covered", "not_covered_cases": [{"case", "reason"}],
-    "mean", "max", "counted", "noise_floor", "significant", "significant_cases",
-    "known_cases", "seconds"}``, sorted by mean rrmse.
+    Parameters
+    ----------
+    results : list of CaseResult
+        The run's results.
+
+    Returns
+    -------
+    dict
+        ``{"cases": number of Cases, "metrics": list(main_metrics()), "models": [entry, ...]}``,
+        each entry ``{"name", "covered", "not_covered", "not_covered_cases": [{"case", "reason"}],
+        "mean", "max", "counted", "noise_floor", "significant", "significant_cases",
+        "known_cases", "seconds"}``, sorted by mean rrmse.
     """
     return _board([r for r in results if r.aerial is None], main_metrics(), lambda model: model.metrics or {})
 
 
 def aerial_leaderboard(results: list) -> dict[str, Any]:
-    """Summarise the aerial Cases of ``results`` per model as ``leaderboard`` does, with the metrics
-    of ``aerial_metrics`` (:func:`aerial_main_metrics` first), sorted by mean ``final_rrmse``; adds
-    ``composite_floor`` ({"rrmse", "max_rrmse"}: mean and maximum over the Cases of the rrmse of
-    ``CaseResult.composite_floor``, None without Cases)."""
+    """Summarise the aerial Cases of ``results`` per model as ``leaderboard`` does.
+
+    Parameters
+    ----------
+    results : list of CaseResult
+        The run's results.
+
+    Returns
+    -------
+    dict
+        The board with the metrics of ``aerial_metrics`` (:func:`aerial_main_metrics` first), sorted by
+        mean ``final_rrmse``, and ``composite_floor`` ({"rrmse", "max_rrmse"}: mean and maximum over the
+        Cases of the rrmse of ``CaseResult.composite_floor``, None without Cases).
+    """
     aerial = [r for r in results if r.aerial is not None]
     board = _board(aerial, aerial_main_metrics(), aerial_metrics)
     floors = [v for v in (number((r.composite_floor or {}).get("rrmse")) for r in aerial) if v is not None]
@@ -142,8 +215,10 @@ def aerial_leaderboard(results: list) -> dict[str, Any]:
 
 
 def _board(results: list, main: tuple[str, ...], metrics_of: Callable[[Any], dict[str, Any]]) -> dict[str, Any]:
-    """The board of ``results`` over the ``main`` metrics, sorted by the mean of the first; a covered
-    model's metrics are ``metrics_of(ModelResult)``."""
+    """The board of ``results`` over the ``main`` metrics, sorted by the mean of the first.
+
+    A covered model's metrics are ``metrics_of(ModelResult)``.
+    """
     names: list[str] = []
     for result in results:
         names.extend(name for name in result.models if name not in names)
@@ -155,6 +230,7 @@ def _board(results: list, main: tuple[str, ...], metrics_of: Callable[[Any], dic
 
 def _entry(name: str, results: list, main: tuple[str, ...], metrics_of: Callable[[Any], dict[str, Any]]
            ) -> dict[str, Any]:
+    """The board entry of model ``name`` over ``results`` (``leaderboard``'s entries)."""
     covered, missing, seconds = [], [], 0.0
     for result in results:
         model = result.models.get(name)
@@ -192,6 +268,16 @@ def format_leaderboard(board: dict[str, Any]) -> str:
     One row per model, in the board's order: rank, name, Cases covered out of all, then
     per main metric "mean (noise floor)", then the worst Case's value of the first metric (rrmse).
     A value followed by ``~`` was not significant (within the reference's noise) on at least one Case.
+
+    Parameters
+    ----------
+    board : dict
+        A board of :func:`leaderboard` or :func:`aerial_leaderboard`.
+
+    Returns
+    -------
+    str
+        The table and its notes, lines joined by newlines.
     """
     metrics = board.get("metrics", list(main_metrics()))
     header = ["#", "model", "cases"] + [f"{m} (noise)" for m in metrics] + [f"max {metrics[0]}"]
@@ -230,8 +316,21 @@ def format_leaderboard(board: dict[str, Any]) -> str:
 
 
 def format_leaderboards(results: list) -> str:
-    """The terminal tables of ``results``: the sky leaderboard, and the aerial one after it when there
-    are aerial Cases (the sky table is left out when there are only aerial Cases)."""
+    """The terminal tables of ``results``.
+
+    The sky leaderboard, and the aerial one after it when there are aerial Cases (the sky table is left
+    out when there are only aerial Cases).
+
+    Parameters
+    ----------
+    results : list of CaseResult
+        The run's results.
+
+    Returns
+    -------
+    str
+        The tables, separated by a blank line.
+    """
     aerial = aerial_leaderboard(results)
     sky = leaderboard(results)
     tables = [format_leaderboard(sky)] if sky["cases"] or not aerial["cases"] else []

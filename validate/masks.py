@@ -67,14 +67,43 @@ DEPTH_MASKS = ("surfaces", "near", "mid", "far")
 
 
 def elevation(directions: np.ndarray) -> np.ndarray:
-    """Elevation asin(d_z) (rad), (H, W), of unit directions (H, W, 3); NaN where d is NaN."""
+    """Elevation asin(d_z) of unit directions.
+
+    Parameters
+    ----------
+    directions : numpy.ndarray
+        (H, W, 3) unit view directions (observer frame, +Z zenith), NaN where not a pixel.
+
+    Returns
+    -------
+    numpy.ndarray
+        e (rad), in [−π/2, π/2], shape (H, W); NaN where d is NaN.
+    """
     z = np.asarray(directions, dtype=float)[..., 2]
     with np.errstate(invalid="ignore"):
         return np.arcsin(np.clip(z, -1.0, 1.0))
 
 
 def sun_angle(directions: np.ndarray, sun_direction: np.ndarray) -> np.ndarray:
-    """Angle γ = acos(d·s) (rad), (H, W), between each unit direction and the sun; NaN where d is NaN."""
+    """Angle γ = acos(d·s) between each unit direction and the sun.
+
+    Parameters
+    ----------
+    directions : numpy.ndarray
+        (H, W, 3) unit view directions (observer frame, +Z zenith), NaN where not a pixel.
+    sun_direction : numpy.ndarray
+        (3,) vector toward the sun, normalised here.
+
+    Returns
+    -------
+    numpy.ndarray
+        γ (rad), in [0, π], shape (H, W); NaN where d is NaN.
+
+    Raises
+    ------
+    InputError
+        If ``sun_direction`` is not a finite, non-zero 3-vector.
+    """
     sun = _unit_sun(sun_direction)
     cosine = np.asarray(directions, dtype=float) @ sun
     with np.errstate(invalid="ignore"):
@@ -82,19 +111,47 @@ def sun_angle(directions: np.ndarray, sun_direction: np.ndarray) -> np.ndarray:
 
 
 def main_mask_name(depth: np.ndarray | None = None) -> str:
-    """The mask the top-level scores use: ``sky`` for a sky reference, ``all`` with a depth channel."""
+    """The mask the top-level scores use: ``sky`` for a sky reference, ``all`` with a depth channel.
+
+    Parameters
+    ----------
+    depth : numpy.ndarray or None
+        The reference's depth channel (m), or None for a sky reference.
+
+    Returns
+    -------
+    str
+        "sky" or "all".
+    """
     return "sky" if depth is None else "all"
 
 
 def masks(directions: np.ndarray, sun_direction: np.ndarray, valid: np.ndarray,
           depth: np.ndarray | None = None) -> dict[str, np.ndarray]:
-    """All masks of one reference (see the module docstring), name → (H, W) bool; empty ones too.
+    """All masks of one reference (see the module docstring), empty ones too.
 
-    ``directions`` (H, W, 3) unit view directions (observer frame, +Z zenith),
-    NaN where not a pixel; ``sun_direction`` (3,) toward the sun (normalised
-    here); ``valid`` (H, W) bool, the scored pixels (a pixel without a finite
-    direction is never valid); ``depth`` (H, W) metres, +inf where no surface,
-    or None for a sky reference (then the depth masks are absent).
+    Parameters
+    ----------
+    directions : numpy.ndarray
+        (H, W, 3) unit view directions (observer frame, +Z zenith), NaN where not a pixel.
+    sun_direction : numpy.ndarray
+        (3,) vector toward the sun (normalised here).
+    valid : numpy.ndarray
+        (H, W) bool, the scored pixels (a pixel without a finite direction is never valid).
+    depth : numpy.ndarray or None
+        (H, W) distance to the surface (m), +inf where no surface, or None for a sky reference (then
+        the depth masks are absent).
+
+    Returns
+    -------
+    dict
+        name → (H, W) bool mask, in the order of :data:`SKY_MASKS` then :data:`DEPTH_MASKS`.
+
+    Raises
+    ------
+    InputError
+        If a shape or type is wrong, the sun direction is not a finite non-zero 3-vector, or a depth
+        is NaN or negative on a valid pixel.
     """
     directions, valid = check_geometry(directions, valid)
     valid = valid & np.all(np.isfinite(directions), axis=-1)
@@ -124,7 +181,25 @@ def masks(directions: np.ndarray, sun_direction: np.ndarray, valid: np.ndarray,
 
 
 def check_geometry(directions, valid) -> tuple[np.ndarray, np.ndarray]:
-    """``directions`` as a float (H, W, 3) array and ``valid`` as a bool (H, W) array, or InputError."""
+    """``directions`` as a float (H, W, 3) array and ``valid`` as a bool (H, W) array, checked.
+
+    Parameters
+    ----------
+    directions : array_like
+        (H, W, 3) unit view directions.
+    valid : array_like
+        (H, W) bool, the scored pixels.
+
+    Returns
+    -------
+    tuple of numpy.ndarray
+        (directions as float, valid).
+
+    Raises
+    ------
+    InputError
+        If a shape is wrong or ``valid`` is not bool.
+    """
     directions = np.asarray(directions, dtype=float)
     if directions.ndim != 3 or directions.shape[2] != 3:
         raise InputError("directions", directions.shape, "must have shape (H, W, 3)")
@@ -137,8 +212,10 @@ def check_geometry(directions, valid) -> tuple[np.ndarray, np.ndarray]:
 
 
 def _check_depth(depth, valid: np.ndarray) -> np.ndarray:
-    """``depth`` as a float (H, W) array of ``valid``'s shape, neither NaN nor negative on a
-    valid pixel, or InputError."""
+    """``depth`` as a float (H, W) array of ``valid``'s shape, or InputError.
+
+    Neither NaN nor negative on a valid pixel.
+    """
     depth = np.asarray(depth, dtype=float)
     if depth.shape != valid.shape:
         raise InputError("depth", depth.shape, f"must have shape {valid.shape}")

@@ -1,9 +1,12 @@
-"""Noise-aware image metrics: how far a model image is from a reference, and whether that
-distance is more than the reference's own Monte Carlo noise.
+"""Noise-aware image metrics of a model image against a path-traced reference.
+
+How far a model image is from a reference, and whether that distance is more than the
+reference's own Monte Carlo noise.
 
 Notation: ``m`` the model image, ``r`` the reference radiance, ``s`` the reference's
-per-pixel standard error, all (H, W, 3) in the Case's units (DESIGN.md, "Radiometry and
-units"); sums and means run over the pixels of a mask (``validate.masks``) and, where
+per-pixel standard error, all (H, W, 3) in the Case's units (``skyref.scenes.case.UNITS``:
+sr⁻¹ per unit top-of-atmosphere irradiance in ``rgb`` mode, W m⁻² sr⁻¹ CIE-weighted in
+``spectral`` mode); sums and means run over the pixels of a mask (``validate.masks``) and, where
 written Σ_c, over the three channels. Every pixel weighs the same (no solid-angle weight):
 the metrics describe the image as it is sampled.
 
@@ -46,7 +49,8 @@ What the metric reads for a *perfect* model, whose only distance from the refere
 reference's noise: the metric between ``r + s·ε`` and ``r``. Closed forms, to first order in
 s/r, where one exists:
 
-- ``rrmse``: sqrt(Σ Σ_c s²) / sqrt(Σ Σ_c r²), the root of the expected squared rrmse (exact).
+- ``rrmse``: sqrt(Σ Σ_c s²) / sqrt(Σ Σ_c r²), the root of the expected squared rrmse (exact);
+  :func:`rrmse_noise_floor`, which the benchmarks report too.
 - luminance metrics, with σ_Y = Σ_c w_c s_c the standard error of Y (w the Rec.709 Y weights;
   the channels' errors are correlated in a path tracer by an unknown amount, and this sum is
   the upper bound, so the floors are conservative) and t = σ_Y / Y_r per lit pixel:
@@ -138,9 +142,11 @@ class Undefined(Exception):
 
 @dataclass(frozen=True)
 class Significance:
-    """How a metric is judged significant against the reference's noise: ``decide(images, mask, value,
-    floor)`` → (significant, p-value or None); with ``p_value`` the block reports the p-value as
-    ``details.p_value_<metric>``."""
+    """How a metric is judged significant against the reference's noise.
+
+    ``decide(images, mask, value, floor)`` → (significant, p-value or None); with ``p_value`` the block
+    reports the p-value as ``details.p_value_<metric>``.
+    """
 
     decide: Callable[["Images", np.ndarray, float, float], tuple[bool, float | None]]
     p_value: bool = False
@@ -148,8 +154,10 @@ class Significance:
 
 @dataclass(frozen=True)
 class Metric:
-    """One metric of :func:`score`, everything the scoring, the leaderboards, regression checks, the
-    report and the scores JSON know of it (:data:`REGISTRY`).
+    """One metric of :func:`score`.
+
+    Everything the scoring, the leaderboards, regression checks, the report and the scores JSON know
+    of it (:data:`REGISTRY`).
 
     ``value(images, mask)`` computes it from an :class:`Images` over a mask (raising
     :class:`Undefined` with the reason where it cannot); ``floor(images, mask)`` its noise floor,
@@ -171,18 +179,30 @@ class Metric:
     aerial: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
+        """Check ``worse`` and ``aerial`` (ValueError when they name an unknown rule or part)."""
         if self.worse not in WORSE:
             raise ValueError(f"metric {self.name}: worse must be one of {WORSE}, not {self.worse!r}")
         if not set(self.aerial) <= set(AERIAL_PARTS):
             raise ValueError(f"metric {self.name}: aerial parts {self.aerial} not all in {tuple(AERIAL_PARTS)}")
 
     def badness(self, value: float) -> float:
-        """``value`` on the scale where larger is worse: itself, or its magnitude."""
+        """``value`` on the scale where larger is worse: itself, or its magnitude.
+
+        Parameters
+        ----------
+        value : float
+            A value of this metric, in its units.
+
+        Returns
+        -------
+        float
+            ``value`` if :attr:`worse` is "larger", ``abs(value)`` if it is "magnitude".
+        """
         return abs(value) if self.worse == "magnitude" else value
 
 
 def check_model_image(image: Any, reference_radiance: Any, mode: str, valid: Any) -> np.ndarray:
-    """The model image as float64 (H, W, 3), or InputError naming what is wrong with it.
+    """The model image as float64 (H, W, 3), checked against its reference.
 
     It must have the reference's shape (H, W, 3) and be finite on every valid pixel; in
     ``rgb`` mode no channel of a valid pixel may be negative; in ``spectral`` mode no valid
@@ -191,6 +211,28 @@ def check_model_image(image: Any, reference_radiance: Any, mode: str, valid: Any
     ``atmosphere.models.base.NEGATIVE_TOLERANCE`` × (|R| + |G| + |B|) (``negative_radiance``, the
     rule a model's output is held to). Negative Rec.709 components alone are allowed (out-of-gamut
     colours). Pixels that are not valid are not checked (NaN is the usual value there).
+
+    Parameters
+    ----------
+    image : array_like
+        The model image, (H, W, 3) in the mode's units (``skyref.scenes.case.UNITS``).
+    reference_radiance : array_like
+        The reference radiance, (H, W, 3), same units.
+    mode : str
+        "rgb" or "spectral".
+    valid : numpy.ndarray
+        (H, W) bool, the pixels that are checked.
+
+    Returns
+    -------
+    numpy.ndarray
+        The model image as float64, (H, W, 3).
+
+    Raises
+    ------
+    InputError
+        If the mode is unknown, a shape is wrong, ``valid`` is not bool, or a valid pixel is not
+        finite or negative (as above), naming the first such pixel.
     """
     _check_mode(mode)
     reference = np.asarray(reference_radiance)
@@ -224,22 +266,50 @@ def score(model_image: Any, reference_radiance: Any, reference_stderr: Any, dire
           flip: bool = True, seed: int = NOISE_SEED) -> dict[str, Any]:
     """Every metric of a model image against its reference, with noise floors and significance.
 
-    ``model_image``, ``reference_radiance``, ``reference_stderr``: (H, W, 3) in the mode's
-    units; ``directions`` (H, W, 3) unit view directions (observer frame), NaN where not a
-    pixel; ``valid`` (H, W) bool, the scored pixels; ``sun_direction`` (3,) toward the sun;
-    ``mode`` "rgb" or "spectral"; ``depth`` (H, W) metres (+inf: no surface) for aerial
-    references, else None. ``flip=False`` skips FLIP (its values are then None).
+    The formulas and rules are in the module docstring.
 
-    Returns a JSON-serialisable dict: the main mask's block at the top level (mask ``sky`` for
-    a sky reference, ``all`` for an aerial one, named under ``mask``), ``warnings`` (list of
-    str), and ``by_mask`` {mask name: block} for every mask of ``validate.masks.masks``, the
-    main one included. A block holds each metric of :data:`REGISTRY` (in its order),
-    ``noise_floor_<metric>``, ``significant_<metric>``, ``resolvable``, ``undefined`` ({metric:
-    reason} for each metric that is None) and ``details`` ({``pixels``, ``rel_err_pixels``,
-    ``p_value_<metric>`` for each metric whose test has one (``p_value_rrmse``), ``exposure_y``,
-    ``dark_threshold_y``}; kept in a sub-dict so that the only numbers at a
-    block's top level are metrics and noise floors). The formulas and rules are in the module
-    docstring.
+    Parameters
+    ----------
+    model_image : array_like
+        The model image, (H, W, 3) in the mode's units (``skyref.scenes.case.UNITS``).
+    reference_radiance : array_like
+        The reference radiance r, (H, W, 3), same units.
+    reference_stderr : array_like
+        The reference's per-pixel standard error s, (H, W, 3), same units, ≥ 0.
+    directions : array_like
+        (H, W, 3) unit view directions (observer frame), NaN where not a pixel.
+    valid : array_like
+        (H, W) bool, the scored pixels.
+    sun_direction : array_like
+        (3,) unit vector toward the sun (observer frame).
+    mode : str
+        "rgb" or "spectral".
+    depth : array_like or None
+        (H, W) distance to the surface (m, +inf: no surface) for aerial references, else None.
+    flip : bool
+        False skips FLIP (its values are then None).
+    seed : int
+        Seed of the noise realisation behind the realised noise floors.
+
+    Returns
+    -------
+    dict
+        JSON-serialisable: the main mask's block at the top level (mask ``sky`` for
+        a sky reference, ``all`` for an aerial one, named under ``mask``), ``warnings`` (list of
+        str), and ``by_mask`` {mask name: block} for every mask of ``validate.masks.masks``, the
+        main one included. A block holds each metric of :data:`REGISTRY` (in its order),
+        ``noise_floor_<metric>``, ``significant_<metric>``, ``resolvable``, ``undefined`` ({metric:
+        reason} for each metric that is None) and ``details`` ({``pixels``, ``rel_err_pixels``,
+        ``p_value_<metric>`` for each metric whose test has one (``p_value_rrmse``), ``exposure_y``,
+        ``dark_threshold_y``}; kept in a sub-dict so that the only numbers at a
+        block's top level are metrics and noise floors).
+
+    Raises
+    ------
+    InputError
+        If an input has the wrong shape or type, the mode is unknown, the model image fails
+        :func:`check_model_image`, or the reference is not finite or has a negative standard error
+        on a valid pixel.
     """
     _check_mode(mode)
     model = check_model_image(model_image, reference_radiance, mode, valid)
@@ -275,14 +345,16 @@ def score(model_image: Any, reference_radiance: Any, reference_stderr: Any, dire
 
 
 class Images:
-    """Per-pixel quantities of the whole image, computed once and averaged over each mask by the
-    metrics of :data:`REGISTRY`: ``model``, ``reference``, ``stderr``, (H, W, 3) in the mode's units
+    """Per-pixel quantities of the whole image, computed once and averaged over each mask.
+
+    The metrics of :data:`REGISTRY` read them: ``model``, ``reference``, ``stderr``, (H, W, 3) in the mode's units
     (the reference and a zero stderr on the pixels not scored); ``y_m``, ``y_r``, ``sigma_y`` (H, W)
     the luminance-like Y of model and reference and the standard error of Y_r; ``lit`` (H, W) bool
     (Y_r > ``dark_threshold_y``); ``exposure_y`` the Y that maps to L* = 100; ``delta_uv``,
     ``delta_e``, ``flip`` (H, W) the per-pixel Δu′v′ (NaN where undefined), CIEDE2000 and FLIP maps,
     each with its ``*_noise`` map of the noise realisation (``delta_e``, ``flip`` None with their
-    ``*_reason`` when not computed)."""
+    ``*_reason`` when not computed).
+    """
 
     def __init__(self, model, reference, stderr, noise, main_mask, flip):
         self.warnings: list[str] = []
@@ -350,6 +422,37 @@ def _block(images: Images, mask: np.ndarray) -> dict[str, Any]:
 
 # --- the metrics: value and noise floor of each over a mask ----------------------------------
 
+def rrmse_noise_floor(radiance: Any, stderr: Any, mask: Any) -> float:
+    """Relative noise floor of a reference over a mask: the rrmse of a perfect model.
+
+    sqrt(Σ Σ_c s²) / sqrt(Σ Σ_c r²) over the mask's pixels and every channel, the root of the
+    expected squared rrmse between ``r + s·ε`` (ε ~ N(0, 1) per pixel and channel) and ``r``
+    (exact, not a first-order approximation). It counts only the reference's noise: the model image
+    is taken as noise-free. The ``rrmse`` metric's ``noise_floor_rrmse`` is this function, and the
+    benchmarks (``benchmarks/hard_skies.py``, ``benchmarks/suite_cost.py``) report it, so they
+    print exactly what the scores use.
+
+    Parameters
+    ----------
+    radiance : array_like
+        The reference radiance r, (H, W, 3) in the Case's units (``skyref.scenes.case.UNITS``).
+    stderr : array_like
+        The reference's per-pixel standard error s, (H, W, 3), same units.
+    mask : array_like
+        (H, W) bool, the pixels summed over.
+
+    Returns
+    -------
+    float
+        The noise floor, dimensionless (a fraction, like rrmse); +inf where Σ r² = 0 < Σ s², NaN
+        where both are 0 (an empty mask or a black, noise-free reference).
+    """
+    radiance2 = np.sum(np.asarray(radiance, dtype=float)[mask] ** 2)
+    variance = np.sum(np.asarray(stderr, dtype=float)[mask] ** 2)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return float(np.sqrt(np.float64(variance) / np.float64(radiance2)))
+
+
 def _rrmse_sums(images: Images, mask: np.ndarray) -> tuple[float, float, np.ndarray]:
     """(Σ Σ_c (m − r)², Σ Σ_c r², s² per pixel and channel) over the mask."""
     error2 = float(np.sum((images.model[mask] - images.reference[mask]) ** 2))
@@ -358,6 +461,7 @@ def _rrmse_sums(images: Images, mask: np.ndarray) -> tuple[float, float, np.ndar
 
 
 def _rrmse(images: Images, mask: np.ndarray) -> float:
+    """Relative RMS error over the mask; Undefined where the reference is zero on it."""
     error2, reference2, _ = _rrmse_sums(images, mask)
     if reference2 <= 0.0:
         raise Undefined("the reference is zero on the mask")
@@ -365,8 +469,8 @@ def _rrmse(images: Images, mask: np.ndarray) -> float:
 
 
 def _rrmse_floor(images: Images, mask: np.ndarray) -> float:
-    _, reference2, variances = _rrmse_sums(images, mask)
-    return math.sqrt(float(np.sum(variances)) / reference2)
+    """Noise floor of rrmse over the mask: :func:`rrmse_noise_floor` of the reference."""
+    return rrmse_noise_floor(images.reference, images.stderr, mask)
 
 
 def _relative_luminance(images: Images, mask: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -518,7 +622,20 @@ def _chromaticity(xyz: np.ndarray) -> np.ndarray:
 
 
 def delta_e2000(xyz_test: np.ndarray, xyz_reference: np.ndarray) -> np.ndarray:
-    """CIEDE2000 per pixel between two exposed XYZ images (Y = 1 ↔ L* = 100, D65 white)."""
+    """CIEDE2000 per pixel between two exposed XYZ images (Y = 1 ↔ L* = 100, D65 white).
+
+    Parameters
+    ----------
+    xyz_test : numpy.ndarray
+        CIE XYZ of the test image, (..., 3), exposed so that Y = 1 maps to L* = 100 (dimensionless).
+    xyz_reference : numpy.ndarray
+        CIE XYZ of the reference image, same shape and exposure.
+
+    Returns
+    -------
+    numpy.ndarray
+        ΔE₀₀ per pixel, shape (...), ≥ 0.
+    """
     import colour
 
     with colour.utilities.domain_range_scale("reference"):
@@ -539,12 +656,16 @@ def _flip_map(reference: np.ndarray, test: np.ndarray) -> np.ndarray:
 
 
 _NOISE_FLIP_CACHE: dict[bytes, np.ndarray] = {}
+#: References whose noise FLIP map is kept: the suite scores many models against one reference, so a few
+#: suffice, and each map is one (H, W) float64 image.
 _NOISE_FLIP_CACHE_SIZE = 4
 
 
 def _cached_noise_flip_map(reference: np.ndarray, noise: np.ndarray) -> np.ndarray:
-    """:func:`_flip_map` of the noise realisation, remembered for the last few references: the
-    suite scores many models against one reference, and this map depends on the reference only."""
+    """:func:`_flip_map` of the noise realisation, remembered for the last few references.
+
+    The suite scores many models against one reference, and this map depends on the reference only.
+    """
     digest = hashlib.blake2b(digest_size=16)
     for array in (reference, noise):
         digest.update(repr(array.shape).encode())
@@ -573,8 +694,10 @@ def _check_valid(valid: Any, shape: tuple[int, int]) -> np.ndarray:
 
 
 def _check_reference(radiance: Any, stderr: Any, valid: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Reference radiance and standard error as float64 (H, W, 3): finite on valid pixels, s ≥ 0;
-    0 where not valid and not finite."""
+    """Reference radiance and standard error as float64 (H, W, 3), checked.
+
+    Finite on valid pixels, s ≥ 0; 0 where not valid and not finite.
+    """
     radiance = np.asarray(radiance, dtype=float)
     stderr = np.asarray(stderr, dtype=float)
     if stderr.shape != radiance.shape:

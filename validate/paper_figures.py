@@ -74,31 +74,83 @@ SETUP_DIFFERENCES = (
 
 
 def paper_atmosphere() -> Atmosphere:
-    """The atmosphere of the paper's comparison: ``earth-bruneton`` over a black ground."""
+    """The atmosphere of the paper's comparison: ``earth-bruneton`` over a black ground.
+
+    Returns
+    -------
+    Atmosphere
+        The atmosphere.
+    """
     return load_atmosphere("earth-bruneton").with_albedo(0.0)
 
 
 def matches_paper(case: Any) -> bool:
-    """Whether a Case is the paper's setup: rgb, :func:`paper_atmosphere`, daytime, a ground view."""
+    """Whether a Case is the paper's setup: rgb, :func:`paper_atmosphere`, daytime, a ground view.
+
+    Parameters
+    ----------
+    case : Case
+        The Case.
+
+    Returns
+    -------
+    bool
+        Whether it matches.
+    """
     return (case.mode == "rgb" and case.atmosphere.to_dict() == paper_atmosphere().to_dict()
             and math.degrees(case.sun_elevation) >= DAYTIME_SUN_DEG
             and case.observer_altitude <= GROUND_OBSERVER_M)
 
 
 def channel_rmse(values: np.ndarray) -> np.ndarray:
-    """(3,) √mean(v²) per channel of (n, 3) values."""
+    """RMSE √mean(v²) per channel of (n, 3) values, shape (3,), in their units.
+
+    Parameters
+    ----------
+    values : numpy.ndarray
+        (n, 3) differences, any units.
+
+    Returns
+    -------
+    numpy.ndarray
+        (3,), same units.
+    """
     return np.sqrt(np.mean(np.square(values), axis=0))
 
 
 def noise_corrected(rmse: np.ndarray, noise: np.ndarray) -> np.ndarray:
-    """√max(RMSE² − N², 0): the RMSE against a noise-free reference, estimated."""
+    """Noise-corrected RMSE √max(RMSE² − N², 0): the RMSE against a noise-free reference, estimated.
+
+    Parameters
+    ----------
+    rmse : numpy.ndarray
+        RMSE per channel, (3,).
+    noise : numpy.ndarray
+        The reference's noise N per channel (RMS standard error), (3,), same units.
+
+    Returns
+    -------
+    numpy.ndarray
+        (3,), same units.
+    """
     return np.sqrt(np.maximum(np.square(rmse) - np.square(noise), 0.0))
 
 
 def case_rmse(result: Any) -> dict[str, Any]:
-    """RMSE per channel of each of :data:`MODELS` on one Case (``CaseResult``), over the sky pixels:
-    ``{"case_id", "sun_elevation_deg", "noise": [3], "models": {name: {"rmse": [3],
-    "corrected": [3]}}}``; a model absent or not covering the Case is left out."""
+    """RMSE per channel of each of :data:`MODELS` on one Case (``CaseResult``), over the sky pixels.
+
+    Parameters
+    ----------
+    result : CaseResult
+        The Case.
+
+    Returns
+    -------
+    dict
+        ``{"case_id", "sun_elevation_deg", "noise": [3], "models": {name: {"rmse": [3], "corrected":
+        [3]}}}`` (rgb units, sr⁻¹ per unit top-of-atmosphere irradiance); a model absent or not covering
+        the Case is left out.
+    """
     case, reference = result.case, result.reference
     sky = masks(result.directions, case.sun_direction, result.valid)[main_mask_name()]
     radiance = np.asarray(reference.radiance, dtype=float)[sky]
@@ -115,7 +167,22 @@ def case_rmse(result: Any) -> dict[str, Any]:
 
 
 def channel_status(corrected: float, noise: float, paper: float) -> str:
-    """"agrees", "higher", "lower" or "unresolved" (module docstring) for one channel."""
+    """A channel's status against the paper's RMSE (module docstring).
+
+    Parameters
+    ----------
+    corrected : float
+        The noise-corrected RMSE.
+    noise : float
+        The reference's noise.
+    paper : float
+        The paper's RMSE, same units.
+
+    Returns
+    -------
+    str
+        "agrees", "higher", "lower" or "unresolved".
+    """
     low = paper / AGREEMENT_FACTOR
     if corrected > paper * AGREEMENT_FACTOR:
         return "higher"
@@ -125,16 +192,41 @@ def channel_status(corrected: float, noise: float, paper: float) -> str:
 
 
 def verdict(statuses: list[str]) -> str:
-    """A model's verdict from its channels: "agrees", "unresolved" (some channel cannot tell, none
-    is outside the band) or "differs"."""
+    """A model's verdict from its channels.
+
+    "agrees", "unresolved" (some channel cannot tell, none is outside the band) or "differs".
+
+    Parameters
+    ----------
+    statuses : list of str
+        Each channel's ``channel_status``.
+
+    Returns
+    -------
+    str
+        The verdict.
+    """
     if all(s == "agrees" for s in statuses):
         return "agrees"
     return "differs" if any(s in ("higher", "lower") for s in statuses) else "unresolved"
 
 
 def model_summary(cases: list[dict[str, Any]], name: str) -> dict[str, Any] | None:
-    """Mean RMSE, noise-corrected RMSE and reference noise of model ``name`` over the Cases it covers,
-    with each channel's status against :data:`PAPER_RMSE` and the verdict; None if it covers none."""
+    """Mean RMSE, noise-corrected RMSE and reference noise of model ``name`` over the Cases it covers.
+
+    Parameters
+    ----------
+    cases : list of dict
+        :func:`case_rmse` entries.
+    name : str
+        The model.
+
+    Returns
+    -------
+    dict or None
+        {"cases", "rmse", "corrected", "noise", "status" (per channel, against :data:`PAPER_RMSE`),
+        "verdict"}; None if it covers none.
+    """
     covered = [c for c in cases if name in c["models"]]
     if not covered:
         return None
@@ -147,9 +239,20 @@ def model_summary(cases: list[dict[str, Any]], name: str) -> dict[str, Any] | No
 
 
 def hillaire_2020_comparison(results: list) -> dict[str, Any] | None:
-    """Our equivalent of :data:`PAPER_RMSE` for :data:`MODELS` over the ``CaseResult``s that match the
-    paper's setup (module docstring), or None if none does: ``{"paper": [3], "factor", "cases":
-    [case_rmse ...], "models": {name: model_summary}}`` (models covering no matching Case left out)."""
+    """Our equivalent of :data:`PAPER_RMSE` for :data:`MODELS` over the Cases of the paper's setup.
+
+    Parameters
+    ----------
+    results : list of CaseResult
+        The run's results.
+
+    Returns
+    -------
+    dict or None
+        ``{"paper": [3], "factor", "cases": [case_rmse ...], "models": {name: model_summary}}`` (models
+        covering no matching Case left out), over the results that match the paper's setup (module
+        docstring); None if none does.
+    """
     cases = [case_rmse(result) for result in results if matches_paper(result.case)]
     if not cases:
         return None

@@ -54,24 +54,31 @@ from scipy.special import exprel
 
 from skyref.errors import InputError, in_range, positive
 
+#: A phase function: Φ(cos Θ) (sr⁻¹) of an array of cosines.
 Phase = Callable[[np.ndarray], np.ndarray]
-MODE_FLOOR = 1e-10  # azimuthal modes are kept while max|Φ^m| exceeds this fraction of max|Φ^0|
+#: Azimuthal modes are kept while max|Φ^m| exceeds this fraction of max|Φ^0|: below the orders' default
+#: tolerance (1e-9), so the truncated modes add less than the truncated orders.
+MODE_FLOOR = 1e-10
+#: Orders after which ``solve`` gives up with a RuntimeError rather than loop on a slab that does not converge.
 MAX_ORDERS = 5000
 #: Depth levels per stacked matrix product (``_mode_products``): OpenBLAS runs a product of fewer than
-#: 4·65536 multiply-adds on one thread, and its threads, spinning, make a threaded one ~10× slower on
-#: 2 cores while the other core is busy (measured: 80 ms against 16 ms for 101 modes of 64 × 64
-#: times 64 × 135; the same 7–8 ms either way on idle cores).
+#: 4·65536 multiply-adds on one thread, and its threads, spinning, make a threaded one slower when the
+#: machine's other cores are busy.
 LEVEL_BLOCK = 32
 
 
 @dataclass(frozen=True)
 class PhaseMixture:
-    """Φ(cos Θ) = Σ_c w_c Φ_c(cos Θ) (sr⁻¹): constituents mixed in one volume, ``parts`` the
-    pairs (w_c, Φ_c) with w_c the constituent's share of the scattering (Σ w_c = 1)."""
+    """Φ(cos Θ) = Σ_c w_c Φ_c(cos Θ) (sr⁻¹).
+
+    Constituents mixed in one volume, ``parts`` the pairs (w_c, Φ_c) with w_c the constituent's share of
+    the scattering (Σ w_c = 1).
+    """
 
     parts: tuple[tuple[float, Phase], ...]
 
     def __call__(self, mu: np.ndarray) -> np.ndarray:
+        """Φ(cos Θ) (sr⁻¹) at the cosines ``mu``, their shape."""
         return sum(w * phase(mu) for w, phase in self.parts)
 
 
@@ -82,22 +89,44 @@ def _components(phase: Phase) -> tuple[tuple[float, Phase], ...]:
 
 @dataclass(frozen=True)
 class Layer:
-    """A homogeneous layer: ``optical_depth`` τ (extinction), ``single_scattering_albedo`` ω,
-    ``phase`` Φ(cos Θ) in sr⁻¹ with ∫Φ dΩ = 1."""
+    """A homogeneous layer.
+
+    ``optical_depth`` τ (extinction), ``single_scattering_albedo`` ω, ``phase`` Φ(cos Θ) in sr⁻¹ with ∫Φ
+    dΩ = 1.
+    """
 
     optical_depth: float
     single_scattering_albedo: float
     phase: Phase
 
     def __post_init__(self):
+        """Check τ > 0 and ω in [0, 1] (InputError otherwise)."""
         positive("layer.optical_depth", self.optical_depth)
         in_range("layer.single_scattering_albedo", self.single_scattering_albedo, 0.0, 1.0)
 
     @classmethod
     def mixture(cls, parts: Sequence[tuple[float, float, Phase | None]]) -> "Layer":
-        """The layer of constituents (extinction τ_c, scattering τ_s,c, Φ_c) mixed in one volume:
-        τ = Σ τ_c, ω = Σ τ_s,c / τ, Φ = Σ τ_s,c Φ_c / Σ τ_s,c (coefficients add, seed Eq. 4, 8).
-        Φ_c may be None for a constituent that only absorbs (τ_s,c = 0)."""
+        """The layer of constituents (extinction τ_c, scattering τ_s,c, Φ_c) mixed in one volume.
+
+        τ = Σ τ_c, ω = Σ τ_s,c / τ, Φ = Σ τ_s,c Φ_c / Σ τ_s,c (coefficients add, Hoffman & Preetham 2002,
+        Eqs. 4, 8).
+
+        Parameters
+        ----------
+        parts : sequence of (float, float, Phase or None)
+            Per constituent (τ_c, τ_s,c, Φ_c), optical depths dimensionless; Φ_c may be None for a
+            constituent that only absorbs (τ_s,c = 0).
+
+        Returns
+        -------
+        Layer
+            The mixed layer.
+
+        Raises
+        ------
+        InputError
+            If the parts have no extinction or no scattering.
+        """
         extinction = float(sum(p[0] for p in parts))
         scattering = float(sum(p[1] for p in parts))
         if extinction <= 0 or scattering <= 0:
@@ -114,6 +143,7 @@ class Slab:
     ground_albedo: float = 0.0
 
     def __post_init__(self):
+        """Check the layers and the albedo (InputError otherwise)."""
         if not self.layers:
             raise InputError("slab.layers", self.layers, "needs at least one layer")
         object.__setattr__(self, "layers", tuple(self.layers))
@@ -125,8 +155,15 @@ class Slab:
         return float(sum(layer.optical_depth for layer in self.layers))
 
     def scatterers(self) -> tuple[list[Phase], np.ndarray]:
-        """(the distinct constituent phase functions Φ_c of the layers, s_c per layer = ω·w_c,
-        shape (len(Φ_c), len(layers))): each layer scatters ω·Φ = Σ_c s_c Φ_c."""
+        """The distinct constituent phase functions of the layers and each one's weight per layer.
+
+        Each layer scatters ω·Φ = Σ_c s_c Φ_c.
+
+        Returns
+        -------
+        tuple of (list of Phase, numpy.ndarray)
+            (the distinct Φ_c, s_c per layer = ω·w_c, shape (len(Φ_c), len(layers)), dimensionless).
+        """
         phases: list[Phase] = []
         rows: list[np.ndarray] = []
         for L, layer in enumerate(self.layers):
@@ -139,9 +176,11 @@ class Slab:
 
 
 def _phase_modes(phase: Phase, u_out: np.ndarray, u_in: np.ndarray, azimuths: int) -> np.ndarray:
-    """Φ^m(u_out, u_in), shape (azimuths // 2 + 1, len(u_out), len(u_in)) (sr⁻¹), trapezoid in Δφ;
-    C-contiguous (the stacked matrix products of ``_sources`` are ~100× slower on the FFT's
-    mode-last layout: measured 1 s against 9 ms)."""
+    """Φ^m(u_out, u_in), shape (azimuths // 2 + 1, len(u_out), len(u_in)) (sr⁻¹), trapezoid in Δφ.
+
+    C-contiguous: the stacked matrix products of ``_sources`` are much slower on the FFT's mode-last
+    layout.
+    """
     delta = 2 * np.pi * np.arange(azimuths) / azimuths
     sines = np.sqrt((1 - u_out) * (1 + u_out))[:, None, None] * np.sqrt((1 - u_in) * (1 + u_in))[None, :, None]
     cosine = np.clip(u_out[:, None, None] * u_in[None, :, None] + sines * np.cos(delta), -1.0, 1.0)
@@ -155,8 +194,7 @@ def _mode_count(modes: list[np.ndarray]) -> int:
 
 
 def _mode_products(kernel: np.ndarray, field: np.ndarray) -> np.ndarray:
-    """kernel^m @ field^m for every mode m: (modes, rows, n) @ (modes, n, levels), ``LEVEL_BLOCK``
-    levels at a time."""
+    """kernel^m @ field^m for every mode m: (modes, rows, n) @ (modes, n, levels), ``LEVEL_BLOCK`` levels at a time."""
     blocks = range(0, field.shape[-1], LEVEL_BLOCK)
     return np.concatenate([kernel @ field[..., k:k + LEVEL_BLOCK] for k in blocks], axis=-1)
 
@@ -167,8 +205,10 @@ def _attenuation(step: np.ndarray, mu: np.ndarray) -> np.ndarray:
 
 
 def _linear_weights(step: np.ndarray, mu: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """(near, far) weights of ∫_0^Δ J(s) e^{−s/μ} ds/μ for J linear from J_near (s = 0) to J_far
-    (s = Δ): with x = Δ/μ, far = (1 − e^{−x} − x e^{−x})/x and near = 1 − e^{−x} − far."""
+    """(near, far) weights of ∫_0^Δ J(s) e^{−s/μ} ds/μ for J linear from J_near (s = 0) to J_far (s = Δ).
+
+    With x = Δ/μ, far = (1 − e^{−x} − x e^{−x})/x and near = 1 − e^{−x} − far.
+    """
     x = step[None, :] / mu[:, None]
     loss = -np.expm1(-x)
     far = (loss - x * np.exp(-x)) / x
@@ -176,8 +216,10 @@ def _linear_weights(step: np.ndarray, mu: np.ndarray) -> tuple[np.ndarray, np.nd
 
 
 def _march(transmission: np.ndarray, sources: np.ndarray, start: np.ndarray, upward: bool) -> np.ndarray:
-    """Radiance at every level from I(next) = I(previous)·transmission + source, interval by
-    interval from the bottom (upward) or the top; shapes (..., n, K) → (..., n, K + 1)."""
+    """Radiance at every level from I(next) = I(previous)·transmission + source.
+
+    Interval by interval from the bottom (upward) or the top; shapes (..., n, K) → (..., n, K + 1).
+    """
     levels = np.empty(sources.shape[:-1] + (sources.shape[-1] + 1,))
     order = range(sources.shape[-1] - 1, -1, -1) if upward else range(sources.shape[-1])
     index = -1 if upward else 0
@@ -208,8 +250,10 @@ def _grid(slab: Slab, max_step: float) -> _Grid:
 
 
 class PlaneParallelSolution:
-    """The solved slab for one sun: radiance leaving the top or reaching the ground in any
-    direction, and fluxes. Build it with ``solve``."""
+    """The solved slab for one sun.
+
+    Radiance leaving the top or reaching the ground in any direction, and fluxes. Build it with ``solve``.
+    """
 
     def __init__(self, slab: Slab, mu_sun: float, streams: int, max_step: float, azimuths: int,
                  tolerance: float):
@@ -227,13 +271,14 @@ class PlaneParallelSolution:
 
     # -- the first order -----------------------------------------------------------------
     def _first_order(self, mu: np.ndarray, phase_values: list[np.ndarray]):
-        """The first order along the directions of travel +mu and −mu: (upward, downward) at every
-        level, shapes (..., len(mu), K + 1). ``phase_values[c]`` is Φ_c (or its modes) for the
-        upward and the downward directions stacked, shape (2, ..., len(mu)); the source
-        Σ_c s_c Φ_c e^{−τ/μ0} is integrated over each interval in closed form (``exprel``), and
-        the upward light starts at the ground as the direct beam reflected there,
-        (a/π)μ0 e^{−τ*/μ0}, in the first entry of the leading axis (mode 0, or the one
-        physical-azimuth value)."""
+        """The first order along the directions of travel +mu and −mu.
+
+        (upward, downward) at every level, shapes (..., len(mu), K + 1). ``phase_values[c]`` is Φ_c (or its
+        modes) for the upward and the downward directions stacked, shape (2, ..., len(mu)); the source Σ_c
+        s_c Φ_c e^{−τ/μ0} is integrated over each interval in closed form (``exprel``), and the upward light
+        starts at the ground as the direct beam reflected there, (a/π)μ0 e^{−τ*/μ0}, in the first entry of
+        the leading axis (mode 0, or the one physical-azimuth value).
+        """
         g, mu0, slab = self.grid, self.mu_sun, self.slab
         top = np.exp(-g.tau[:-1] / mu0)
         strength = sum(values[..., None] * s for values, s in zip(phase_values, self.strength))  # (2, ..., n, K)
@@ -258,8 +303,11 @@ class PlaneParallelSolution:
 
     # -- orders n >= 2 -------------------------------------------------------------------
     def _sources(self, kernels: list[np.ndarray], node_field: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """(J at each interval's top, J at its bottom), shape (modes, n_out, K): J^m = 2π Σ_c s_c
-        Σ_j w_j Φ_c^m(u, u_j) I^m(u_j) with each interval's own layer's s_c; ``kernels[c]`` is Φ_c^m."""
+        """(J at each interval's top, J at its bottom), shape (modes, n_out, K).
+
+        J^m = 2π Σ_c s_c Σ_j w_j Φ_c^m(u, u_j) I^m(u_j) with each interval's own layer's s_c; ``kernels[c]``
+        is Φ_c^m.
+        """
         weights = 2 * np.pi * np.concatenate([self.weights, self.weights])
         top = np.zeros((self.modes, kernels[0].shape[1], len(self.grid.step)))
         bottom = np.zeros_like(top)
@@ -276,8 +324,10 @@ class PlaneParallelSolution:
 
     def _next_order(self, kernels: list[np.ndarray], node_field: np.ndarray, mu: np.ndarray
                     ) -> tuple[np.ndarray, np.ndarray]:
-        """(upward, downward) levels of the order whose source is ``node_field`` along directions
-        ±mu, shapes (modes, len(mu), K + 1); ``kernels`` hold Φ^m(±mu, u_j) stacked up then down."""
+        """(upward, downward) levels of the order whose source is ``node_field`` along directions ±mu.
+
+        Shapes (modes, len(mu), K + 1); ``kernels`` hold Φ^m(±mu, u_j) stacked up then down.
+        """
         n, step = len(mu), self.grid.step
         top, bottom = self._sources(kernels, node_field)
         near, far = _linear_weights(step, mu)
@@ -302,6 +352,7 @@ class PlaneParallelSolution:
 
     # -- output ----------------------------------------------------------------------------
     def _radiance(self, mu_view: ArrayLike, azimuth: ArrayLike, upward: bool) -> np.ndarray:
+        """Radiance leaving the top (``upward``) or reaching the ground along views at ``mu_view``, ``azimuth``."""
         mu_view, azimuth = np.broadcast_arrays(np.asarray(mu_view, dtype=float), np.asarray(azimuth, dtype=float))
         if np.any(~(mu_view > 0) | (mu_view > 1)):
             raise InputError("mu_view", mu_view.tolist(), "must lie in (0, 1]")
@@ -322,14 +373,52 @@ class PlaneParallelSolution:
         return (first + np.sum(harmonics * rest, axis=0)).reshape(mu_view.shape)
 
     def reflected_radiance(self, mu_view: ArrayLike, azimuth: ArrayLike) -> np.ndarray:
-        """Radiance (sr⁻¹ per unit beam irradiance) leaving the top of the slab toward an observer
-        above it who looks down at an angle arccos(``mu_view``) from the nadir, at ``azimuth`` (rad)
-        = the view's azimuth minus the sun's (cos Θ of single scattering = sun·view)."""
+        """Radiance leaving the top of the slab toward an observer above it who looks down.
+
+        The observer looks down at an angle arccos(``mu_view``) from the nadir, at ``azimuth`` = the
+        view's azimuth minus the sun's (cos Θ of single scattering = sun·view).
+
+        Parameters
+        ----------
+        mu_view : array_like
+            Cosine of the view's angle from the nadir, in (0, 1].
+        azimuth : array_like
+            The view's azimuth minus the sun's (rad), broadcast with ``mu_view``.
+
+        Returns
+        -------
+        numpy.ndarray
+            Radiance (sr⁻¹ per unit beam irradiance), the broadcast shape.
+
+        Raises
+        ------
+        InputError
+            If a ``mu_view`` lies outside (0, 1].
+        """
         return self._radiance(mu_view, azimuth, True)
 
     def sky_radiance(self, mu_view: ArrayLike, azimuth: ArrayLike) -> np.ndarray:
-        """Diffuse radiance (sr⁻¹ per unit beam irradiance) reaching the ground from a view up at
-        arccos(``mu_view``) from the zenith and ``azimuth`` (rad) = view azimuth minus sun azimuth."""
+        """Diffuse radiance reaching the ground from a view up.
+
+        The view is at arccos(``mu_view``) from the zenith and ``azimuth`` = view azimuth minus sun azimuth.
+
+        Parameters
+        ----------
+        mu_view : array_like
+            Cosine of the view's angle from the zenith, in (0, 1].
+        azimuth : array_like
+            The view's azimuth minus the sun's (rad), broadcast with ``mu_view``.
+
+        Returns
+        -------
+        numpy.ndarray
+            Radiance (sr⁻¹ per unit beam irradiance), the broadcast shape.
+
+        Raises
+        ------
+        InputError
+            If a ``mu_view`` lies outside (0, 1].
+        """
         return self._radiance(mu_view, azimuth, False)
 
     def reflected_flux(self) -> float:
@@ -338,18 +427,44 @@ class PlaneParallelSolution:
         return 2 * np.pi * float(np.sum(self.weights * self.mu * self.field[0, :n, 0])) / self.mu_sun
 
     def transmitted_flux(self) -> float:
-        """Diffuse downward flux at the ground over μ0·E (dimensionless; the direct beam adds
-        e^{−τ*/μ0})."""
+        """Diffuse downward flux at the ground over μ0·E (dimensionless; the direct beam adds e^{−τ*/μ0})."""
         n = len(self.mu)
         return 2 * np.pi * float(np.sum(self.weights * self.mu * self.field[0, n:, -1])) / self.mu_sun
 
 
 def solve(slab: Slab, mu_sun: float, streams: int = 32, max_step: float = 0.005, azimuths: int = 512,
           tolerance: float = 1e-9) -> PlaneParallelSolution:
-    """Solve ``slab`` lit by a beam of unit irradiance from a sun at cos zenith ``mu_sun`` (0, 1]:
-    ``streams`` Gauss nodes per hemisphere, depth intervals of at most ``max_step`` in τ,
-    ``azimuths`` points for the azimuthal modes, orders until the last is below ``tolerance``
-    of the sum (see the module docstring)."""
+    """Solve ``slab`` lit by a beam of unit irradiance from a sun at cos zenith ``mu_sun`` (0, 1].
+
+    See the module docstring for the method.
+
+    Parameters
+    ----------
+    slab : Slab
+        The slab.
+    mu_sun : float
+        Cosine of the sun's zenith angle, in (0, 1].
+    streams : int
+        Gauss nodes per hemisphere, ≥ 2.
+    max_step : float
+        Largest depth interval in τ (dimensionless), > 0.
+    azimuths : int
+        Points of the trapezoid rule for the azimuthal modes, ≥ 8.
+    tolerance : float
+        Orders are added until the last is below this fraction of the sum.
+
+    Returns
+    -------
+    PlaneParallelSolution
+        The solved slab.
+
+    Raises
+    ------
+    InputError
+        If an argument is outside its range.
+    RuntimeError
+        If the orders do not converge within :data:`MAX_ORDERS`.
+    """
     if not 0 < mu_sun <= 1:
         raise InputError("mu_sun", mu_sun, "must lie in (0, 1]")
     if streams < 2 or azimuths < 8:

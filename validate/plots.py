@@ -11,7 +11,7 @@ distance.
 Conventions:
 
 - Luminance-like value of an image: Y = 0.2126 R + 0.7152 G + 0.0722 B of its
-  channels (``scenes.preview.luminance``). In spectral mode the channels are linear
+  channels (``scenes.preview.rgb_luminance``). In spectral mode the channels are linear
   Rec.709, so Y is the CIE luminance (relative); in rgb mode they are radiances at
   680/550/440 nm, so Y is only a fixed weighting of them.
 - Signed relative error of a model image m against the reference r: (Y(m) − Y(r)) / Y(r)
@@ -43,12 +43,13 @@ from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from PIL import Image
 
-from skyref.scenes.preview import auto_exposure, luminance, tone_mapped
+from skyref.scenes.preview import auto_exposure, rgb_luminance, tone_mapped
 
 HEAT_LIMIT = 0.5
 """Relative errors are shown clipped to ±HEAT_LIMIT (±50 %)."""
 
 HEAT_COLORMAP = "RdBu_r"
+"""The heat maps' diverging colour map: blue too dark, red too bright, white right."""
 INVALID_RGB = (160, 160, 160)
 """Colour of pixels that are not scored (heat maps)."""
 
@@ -66,6 +67,7 @@ LABEL_LENGTH = 28
 """Legend labels longer than this are shortened."""
 
 DPI = 100
+"""Pixels per inch of every figure."""
 FONT_SIZE = 8
 """Points: the smallest text of every figure (11 px at DPI)."""
 
@@ -82,8 +84,18 @@ LUMINOUS_EFFICACY = 683.002
 # --- images ------------------------------------------------------------------------
 
 def png_bytes(pixels: np.ndarray) -> bytes:
-    """An (H, W, 3|4) uint8 array as PNG bytes, box-filtered to at most
-    :data:`THUMBNAIL_MAX_WIDTH` pixels wide."""
+    """An (H, W, 3|4) uint8 array as PNG bytes, box-filtered to at most :data:`THUMBNAIL_MAX_WIDTH` pixels wide.
+
+    Parameters
+    ----------
+    pixels : numpy.ndarray
+        (H, W, 3) RGB or (H, W, 4) RGBA, uint8.
+
+    Returns
+    -------
+    bytes
+        PNG.
+    """
     image = Image.fromarray(np.ascontiguousarray(pixels))
     if image.width > THUMBNAIL_MAX_WIDTH:
         height = max(1, round(image.height * THUMBNAIL_MAX_WIDTH / image.width))
@@ -94,41 +106,111 @@ def png_bytes(pixels: np.ndarray) -> bytes:
 
 
 def finite_image(image: np.ndarray) -> np.ndarray:
-    """``image`` as float64 with NaN/±inf replaced by 0."""
+    """``image`` as float64 with NaN/±inf replaced by 0.
+
+    Parameters
+    ----------
+    image : numpy.ndarray
+        Any shape.
+
+    Returns
+    -------
+    numpy.ndarray
+        float64, the same shape.
+    """
     return np.nan_to_num(np.asarray(image, dtype=np.float64), nan=0.0, posinf=0.0, neginf=0.0)
 
 
 def reference_exposure(result) -> float:
-    """The exposure (1/radiance units) of the reference's thumbnail, used for every model's
-    thumbnail of the same Case too (``scenes.preview.auto_exposure``)."""
+    """The exposure of the reference's thumbnail (``scenes.preview.auto_exposure``).
+
+    Every model's thumbnail of the same Case uses it too.
+
+    Parameters
+    ----------
+    result : CaseResult
+        The Case and its reference.
+
+    Returns
+    -------
+    float
+        The exposure (1/radiance units).
+    """
     return auto_exposure(finite_image(result.reference.radiance))
 
 
 def thumbnail(image: np.ndarray, exposure: float) -> bytes:
-    """PNG of the tone-mapped (H, W, 3) ``image`` at ``exposure`` (``scenes.preview.tone_mapped``)."""
+    """PNG of the tone-mapped (H, W, 3) ``image`` at ``exposure`` (``scenes.preview.tone_mapped``).
+
+    Parameters
+    ----------
+    image : numpy.ndarray
+        (H, W, 3) in the Case's units.
+    exposure : float
+        The exposure (1/radiance units, ``reference_exposure``).
+
+    Returns
+    -------
+    bytes
+        PNG.
+    """
     return png_bytes(tone_mapped(finite_image(image), exposure))
 
 
 def relative_error(result, model_image: np.ndarray) -> np.ndarray:
-    """(H, W) signed relative error (Y(m) − Y(r)) / Y(r) of the luminance-like values against the
-    reference radiance; NaN where the pixel is not scored, the model is not finite, or Y(r) ≤ 0."""
+    """Signed relative error (Y(m) − Y(r)) / Y(r) of the luminance-like values against the reference radiance.
+
+    Parameters
+    ----------
+    result : CaseResult
+        The Case and its reference.
+    model_image : numpy.ndarray
+        (H, W, 3) the model's image, in the Case's units.
+
+    Returns
+    -------
+    numpy.ndarray
+        (H, W), dimensionless; NaN where the pixel is not scored, the model is not finite, or Y(r) ≤ 0.
+    """
     return signed_relative_error(model_image, result.reference.radiance, result.valid)
 
 
 def signed_relative_error(image: np.ndarray, reference: np.ndarray, valid: np.ndarray) -> np.ndarray:
-    """(H, W) signed relative error (Y(m) − Y(r)) / Y(r) of the luminance-like values of ``image``
-    against ``reference`` (both (H, W, 3)); NaN off ``valid``, where the image is not finite, or
-    Y(r) ≤ 0."""
-    y_reference = luminance(finite_image(reference))
+    """Signed relative error (Y(m) − Y(r)) / Y(r) of the luminance-like values of ``image``.
+
+    Parameters
+    ----------
+    image, reference : numpy.ndarray
+        (H, W, 3) in the same units.
+    valid : numpy.ndarray
+        (H, W) bool, the scored pixels.
+
+    Returns
+    -------
+    numpy.ndarray
+        (H, W), dimensionless; NaN off ``valid``, where the image is not finite, or Y(r) ≤ 0.
+    """
+    y_reference = rgb_luminance(finite_image(reference))
     image = np.asarray(image, dtype=np.float64)
-    y_image = luminance(finite_image(image))
+    y_image = rgb_luminance(finite_image(image))
     ok = np.asarray(valid, dtype=bool) & (y_reference > 0) & np.isfinite(image).all(axis=-1)
     with np.errstate(divide="ignore", invalid="ignore"):
         return np.where(ok, (y_image - y_reference) / y_reference, np.nan)
 
 
 def heat_map(error: np.ndarray) -> bytes:
-    """PNG of an (H, W) signed relative error on the diverging map, clipped to ±HEAT_LIMIT."""
+    """PNG of an (H, W) signed relative error on the diverging map, clipped to ±HEAT_LIMIT.
+
+    Parameters
+    ----------
+    error : numpy.ndarray
+        (H, W) signed relative error, dimensionless, NaN where not scored (grey).
+
+    Returns
+    -------
+    bytes
+        PNG.
+    """
     cmap = colormaps[HEAT_COLORMAP]
     scaled = (np.clip(np.nan_to_num(error), -HEAT_LIMIT, HEAT_LIMIT) + HEAT_LIMIT) / (2 * HEAT_LIMIT)
     rgb = np.round(255 * cmap(scaled)[..., :3]).astype(np.uint8)
@@ -137,7 +219,13 @@ def heat_map(error: np.ndarray) -> bytes:
 
 
 def heat_colour_bar() -> bytes:
-    """PNG of the heat maps' colour bar (−HEAT_LIMIT … +HEAT_LIMIT, in %), :data:`BAR_WIDTH` pixels wide."""
+    """PNG of the heat maps' colour bar (−HEAT_LIMIT … +HEAT_LIMIT, in %), :data:`BAR_WIDTH` pixels wide.
+
+    Returns
+    -------
+    bytes
+        PNG.
+    """
     figure = Figure(figsize=(BAR_WIDTH / DPI, 0.85), dpi=DPI, layout="constrained")
     axes = figure.add_subplot()
     norm = Normalize(-100 * HEAT_LIMIT, 100 * HEAT_LIMIT)
@@ -151,8 +239,20 @@ def heat_colour_bar() -> bytes:
 # --- curves ------------------------------------------------------------------------
 
 def almucantar_directions(elevation: float, azimuth: float, n: int = CURVE_SAMPLES) -> tuple[np.ndarray, np.ndarray]:
-    """Unit directions (n, 3) on the solar almucantar (elevation = the sun's) and their
-    azimuth relative to the sun (rad, −π … π)."""
+    """Unit directions on the solar almucantar (elevation = the sun's) and their azimuth from the sun.
+
+    Parameters
+    ----------
+    elevation, azimuth : float
+        The sun's elevation and azimuth (rad).
+    n : int
+        Number of directions.
+
+    Returns
+    -------
+    tuple of numpy.ndarray
+        (directions (n, 3), azimuth relative to the sun (n,) in rad, −π … π).
+    """
     relative = np.linspace(-math.pi, math.pi, n)
     phi = azimuth + relative
     ce = math.cos(elevation)
@@ -160,16 +260,42 @@ def almucantar_directions(elevation: float, azimuth: float, n: int = CURVE_SAMPL
 
 
 def principal_plane_directions(azimuth: float, n: int = CURVE_SAMPLES) -> tuple[np.ndarray, np.ndarray]:
-    """Unit directions (n, 3) on the great circle through the zenith and the sun's azimuth,
-    and their signed zenith angle (rad, −π … π; positive toward the sun's side)."""
+    """Unit directions on the great circle through the zenith and the sun's azimuth.
+
+    Parameters
+    ----------
+    azimuth : float
+        The sun's azimuth (rad).
+    n : int
+        Number of directions.
+
+    Returns
+    -------
+    tuple of numpy.ndarray
+        (directions (n, 3), signed zenith angle (n,) in rad, −π … π; positive toward the sun's side).
+    """
     zenith = np.linspace(-math.pi, math.pi, n)
     return np.stack([np.sin(zenith) * math.cos(azimuth), np.sin(zenith) * math.sin(azimuth),
                      np.cos(zenith)], axis=-1), zenith
 
 
 def nearest_pixels(result, directions: np.ndarray) -> np.ndarray:
-    """Flat indices of the scored pixels nearest to each direction (n, 3), deduplicated in
-    the order met; directions beyond NEAREST_LIMIT pixel spacings get none."""
+    """Flat indices of the scored pixels nearest to each direction (n, 3), deduplicated in the order met.
+
+    Directions beyond NEAREST_LIMIT pixel spacings get none.
+
+    Parameters
+    ----------
+    result : CaseResult
+        The Case and its reference.
+    directions : numpy.ndarray
+        (n, 3) unit directions.
+
+    Returns
+    -------
+    numpy.ndarray
+        Flat pixel indices (int).
+    """
     from scipy.spatial import cKDTree
 
     pixels = np.asarray(result.directions, dtype=np.float64).reshape(-1, 3)
@@ -189,8 +315,20 @@ def nearest_pixels(result, directions: np.ndarray) -> np.ndarray:
 
 
 def curve_samples(result, curve: str) -> tuple[np.ndarray, np.ndarray] | None:
-    """(pixel indices, angle along the curve in degrees) of ``curve`` ("almucantar" or
-    "principal") sorted by angle, or None if no scored pixel lies on it."""
+    """The scored pixels along ``curve`` and their angle along it, sorted by angle.
+
+    Parameters
+    ----------
+    result : CaseResult
+        The Case and its reference.
+    curve : str
+        "almucantar" or "principal".
+
+    Returns
+    -------
+    tuple of numpy.ndarray or None
+        (flat pixel indices, angle along the curve in degrees), or None if no scored pixel lies on it.
+    """
     case = result.case
     pixels = np.asarray(result.directions, dtype=np.float64).reshape(-1, 3)
     if curve == "almucantar":
@@ -212,7 +350,18 @@ def curve_samples(result, curve: str) -> tuple[np.ndarray, np.ndarray] | None:
 
 
 def channel_names(case) -> list[str]:
-    """Labels of the three radiance channels: wavelengths in rgb mode, R/G/B otherwise."""
+    """Labels of the three radiance channels: wavelengths in rgb mode, R/G/B otherwise.
+
+    Parameters
+    ----------
+    case : Case
+        The Case.
+
+    Returns
+    -------
+    list of str
+        Three labels.
+    """
     if getattr(case, "mode", "rgb") == "rgb":
         try:
             return [f"{w:g} nm" for w in case.wavelengths]
@@ -222,9 +371,25 @@ def channel_names(case) -> list[str]:
 
 
 def curve_plot(result, curve: str, models: Sequence[str] | None = None) -> bytes | None:
-    """PNG: radiance of the reference (±2·stderr band) and of every covering model along
-    ``curve`` ("almucantar": vs azimuth from the sun; "principal": vs signed view zenith
-    angle in the sun's vertical plane), one panel per channel; None without samples."""
+    """Plot of radiance along a curve of the sky: the reference (±2·stderr band) and every covering model.
+
+    ``curve`` "almucantar": vs azimuth from the sun; "principal": vs signed view zenith angle in the
+    sun's vertical plane; one panel per channel.
+
+    Parameters
+    ----------
+    result : CaseResult
+        The Case and its reference.
+    curve : str
+        "almucantar" or "principal".
+    models : sequence of str, optional
+        The models drawn, in order (default: every covering model of the result).
+
+    Returns
+    -------
+    bytes or None
+        PNG; None without samples.
+    """
     samples = curve_samples(result, curve)
     if samples is None:
         return None
@@ -279,10 +444,27 @@ DISTANCE_TERMS = (("inscatter", "in-scattered radiance"), ("transmittance", "tra
 
 
 def distance_plot(result, models: Sequence[str] | None = None, k: float = 2.0) -> bytes | None:
-    """PNG for a distance-ladder Case: in-scattered radiance (top) and transmittance (bottom) against
-    the ladder's ground distance (log axis), one panel per channel, averaged over the pixels of each
-    column (``validate.aerial.ladder_columns``): the reference with its ±k·stderr band of the mean,
-    one line per covering model; None without a column pixel."""
+    """Plot of a distance-ladder Case's aerial terms against distance.
+
+    In-scattered radiance (top) and transmittance (bottom) against the ladder's ground distance (log
+    axis), one panel per channel, averaged over the pixels of each column
+    (``validate.aerial.ladder_columns``): the reference with its ±k·stderr band of the mean, one line
+    per covering model.
+
+    Parameters
+    ----------
+    result : CaseResult
+        A distance-ladder Case.
+    models : sequence of str, optional
+        The models drawn, in order (default: every covering model of the result).
+    k : float
+        Half-width of the reference's band, in standard errors of the mean.
+
+    Returns
+    -------
+    bytes or None
+        PNG; None without a column pixel.
+    """
     from skyref.scenes.aerial import LADDER_DISTANCES
     from skyref.validate.aerial import column_means, column_stderr, ladder_columns
 
@@ -325,8 +507,20 @@ def distance_plot(result, models: Sequence[str] | None = None, k: float = 2.0) -
 # --- error against sun elevation -----------------------------------------------------
 
 def case_group(case) -> tuple[str, str]:
-    """(key, label) of the Cases that share an atmosphere, observer, mode, camera, aerial scene and
-    sun azimuth, so only the sun's elevation differs between them."""
+    """Group of the Cases that differ from ``case`` only in the sun's elevation.
+
+    They share an atmosphere, observer, mode, camera, aerial scene and sun azimuth.
+
+    Parameters
+    ----------
+    case : Case
+        The Case.
+
+    Returns
+    -------
+    tuple of (str, str)
+        (key, label) of the group.
+    """
     atmosphere = case.atmosphere.to_dict()
     key = json.dumps([atmosphere, case.observer_altitude, case.mode, case.camera, case.scene, case.sun_azimuth],
                      sort_keys=True, default=str)
@@ -339,7 +533,18 @@ def case_group(case) -> tuple[str, str]:
 
 
 def sun_elevation_groups(results: Sequence) -> list[tuple[str, list]]:
-    """[(label, results)] of Cases grouped by :func:`case_group`, in order of first appearance."""
+    """[(label, results)] of Cases grouped by :func:`case_group`, in order of first appearance.
+
+    Parameters
+    ----------
+    results : sequence of CaseResult
+        The run's results.
+
+    Returns
+    -------
+    list of (str, list)
+        (label, the group's results) per group.
+    """
     groups: dict[str, tuple[str, list]] = {}
     for result in results:
         key, label = case_group(result.case)
@@ -349,10 +554,28 @@ def sun_elevation_groups(results: Sequence) -> list[tuple[str, list]]:
 
 def error_vs_sun_elevation_plot(results: Sequence, metric: str = "rrmse", title: str = "",
                                 models: Sequence[str] | None = None) -> bytes | None:
-    """PNG: ``metric`` per model against the sun's elevation over ``results`` (Cases of one
-    group), each model a solid line with its colour and marker (``model_style``), its noise floor
-    dashed in its colour (the only dashed lines), hollow markers where the difference is not
-    significant, and legend entries for both; None if no model has two values to join."""
+    """Plot of a metric per model against the sun's elevation over the Cases of one group.
+
+    Each model a solid line with its colour and marker (``model_style``), its noise floor dashed in its
+    colour (the only dashed lines), hollow markers where the difference is not significant, and legend
+    entries for both.
+
+    Parameters
+    ----------
+    results : sequence of CaseResult
+        Cases of one group (:func:`sun_elevation_groups`).
+    metric : str
+        The metric.
+    title : str
+        The figure's title.
+    models : sequence of str, optional
+        The models drawn, in order (default: every covering model of the result).
+
+    Returns
+    -------
+    bytes or None
+        PNG; None if no model has two values to join.
+    """
     from skyref.validate.leaderboard import NOISE_FLOOR_PREFIX, SIGNIFICANT_PREFIX, number
 
     names: list[str] = list(models) if models is not None else []
@@ -409,8 +632,21 @@ def error_vs_sun_elevation_plot(results: Sequence, metric: str = "rrmse", title:
 # --- maps of the reference ---------------------------------------------------------
 
 def reference_xyz(result) -> np.ndarray:
-    """(H, W, 3) CIE XYZ of the reference: its X, Y, Z channels if it has them, else
-    ``rec709_to_xyz`` of its radiance (in rgb mode a pseudo-colour, not a colour)."""
+    """(H, W, 3) CIE XYZ of the reference.
+
+    Its X, Y, Z channels if it has them, else ``rec709_to_xyz`` of its radiance (in rgb mode a
+    pseudo-colour, not a colour).
+
+    Parameters
+    ----------
+    result : CaseResult
+        The Case and its reference.
+
+    Returns
+    -------
+    numpy.ndarray
+        (H, W, 3) XYZ in the Case's units.
+    """
     channels = getattr(result.reference, "channels", None) or {}
     if all(name in channels for name in "XYZ"):
         return np.stack([np.asarray(channels[name], dtype=np.float64) for name in "XYZ"], axis=-1)
@@ -420,9 +656,20 @@ def reference_xyz(result) -> np.ndarray:
 
 
 def reference_maps(result) -> bytes | None:
-    """PNG: maps of the reference's luminance (log scale) and chromaticity u′ and v′
-    (CIE 1976), grey where not scored; None for a camera without a 2-D image
-    (the ``directions`` projection)."""
+    """Maps of the reference's luminance (log scale) and chromaticity u′ and v′ (CIE 1976).
+
+    Grey where not scored.
+
+    Parameters
+    ----------
+    result : CaseResult
+        The Case and its reference.
+
+    Returns
+    -------
+    bytes or None
+        PNG; None for a camera without a 2-D image (the ``directions`` projection).
+    """
     from skyref.atmosphere.spectrum import chromaticity_uv
 
     camera = getattr(result.case, "camera", {}) or {}
@@ -472,25 +719,71 @@ def reference_maps(result) -> bytes | None:
 # --- helpers -----------------------------------------------------------------------
 
 def model_style(i: int) -> dict[str, Any]:
-    """Colour and marker of the i-th model (in the report's model order), the same in every plot:
-    a solid line, the ten tab10 colours and the :data:`MARKERS` in turn (dashed lines are noise floors)."""
+    """Colour and marker of the i-th model (in the report's model order), the same in every plot.
+
+    A solid line, the ten tab10 colours and the :data:`MARKERS` in turn (dashed lines are noise floors).
+
+    Parameters
+    ----------
+    i : int
+        The model's index, ≥ 0.
+
+    Returns
+    -------
+    dict
+        matplotlib line keywords: ``color``, ``marker``, ``linestyle``.
+    """
     return {"color": colormaps["tab10"](i % 10), "marker": MARKERS[i % len(MARKERS)], "linestyle": "-"}
 
 
 def radiance_unit(mode: str) -> str:
-    """The unit of radiance in ``mode`` ("rgb" or "spectral"; module docstring)."""
+    """The unit of radiance in ``mode`` ("rgb" or "spectral"; module docstring).
+
+    Parameters
+    ----------
+    mode : str
+        "rgb" or "spectral".
+
+    Returns
+    -------
+    str
+        The unit, for labels.
+    """
     return "W m⁻² sr⁻¹" if mode == "spectral" else "sr⁻¹, per unit TOA irradiance"
 
 
 def plot_text(text: Any) -> str:
-    """``text`` safe for matplotlib: ``$`` would start mathtext, so it is escaped."""
+    """``text`` safe for matplotlib: ``$`` would start mathtext, so it is escaped.
+
+    Parameters
+    ----------
+    text : object
+        Anything, as ``str``.
+
+    Returns
+    -------
+    str
+        The escaped text.
+    """
     return str(text).replace("$", r"\$")
 
 
 def plot_label(name: Any) -> str:
-    """A legend label for ``name``: shortened to :data:`LABEL_LENGTH` characters,
-    :func:`plot_text`, and a leading ``_`` (which matplotlib would hide from the legend)
-    kept visible."""
+    """A legend label for ``name``.
+
+    Shortened to :data:`LABEL_LENGTH` characters, :func:`plot_text`, and a leading ``_`` (which
+    matplotlib would hide from the legend) kept visible.
+
+    Parameters
+    ----------
+    name : object
+        A model's name.
+
+    Returns
+    -------
+    str
+        The label.
+    """
     text = str(name)
     if len(text) > LABEL_LENGTH:
         text = text[:LABEL_LENGTH - 1] + "…"
@@ -499,7 +792,18 @@ def plot_label(name: Any) -> str:
 
 
 def figure_png(figure: Figure) -> bytes:
-    """The figure rendered by Agg to PNG bytes (no software metadata)."""
+    """The figure rendered by Agg to PNG bytes (no software metadata).
+
+    Parameters
+    ----------
+    figure : matplotlib.figure.Figure
+        The figure.
+
+    Returns
+    -------
+    bytes
+        PNG.
+    """
     FigureCanvasAgg(figure)
     buffer = io.BytesIO()
     figure.savefig(buffer, format="png", dpi=DPI, metadata={"Software": None})

@@ -24,12 +24,20 @@ def checked_metrics() -> tuple[metrics_module.Metric, ...]:
 
 #: Names of the metrics checked (derived from the registry).
 METRICS = tuple(metric.name for metric in checked_metrics())
+#: Relative slack of the tolerance: a change under 2 % of the old value is not a regression (module docstring).
 RELATIVE = 0.02
+#: Noise slack of the tolerance, × the baseline's noise floor: a change within the references' own noise is none.
 NOISE_FACTOR = 2.0
 
 
 @dataclass(frozen=True)
 class Regression:
+    """One metric of one model on one Case that got worse than its baseline by more than ``tolerance``.
+
+    ``old`` and ``new`` are the baseline's and the current value (in the metric's units; new = inf
+    when the model or Case is missing), ``tolerance`` max(RELATIVE·|old|, NOISE_FACTOR·noise floor).
+    """
+
     case: str
     model: str
     metric: str
@@ -38,14 +46,33 @@ class Regression:
     tolerance: float
 
     def __str__(self) -> str:
+        """One line: case, model, metric, old → new and the tolerance."""
         return (f"{self.case}: {self.model} {self.metric} {self.old:.4g} -> {self.new:.4g} "
                 f"(tolerance {self.tolerance:.2g})")
 
 
 def load_scores(path: str | Path, field: str = "scores") -> dict[str, Any]:
-    """The scores JSON at ``path`` (of ``skyref score`` or ``skyref suite``), checked to be one:
-    InputError naming ``field`` and the file otherwise (missing, unreadable, not such a JSON).
-    The command line loads a ``--baseline`` with it before any work, so a bad one fails at once."""
+    """The scores JSON at ``path`` (of ``skyref score`` or ``skyref suite``), checked to be one.
+
+    The command line loads a ``--baseline`` with it before any work, so a bad one fails at once.
+
+    Parameters
+    ----------
+    path : str or Path
+        The file.
+    field : str
+        The name the error gives the file (a command-line option).
+
+    Returns
+    -------
+    dict
+        The scores JSON.
+
+    Raises
+    ------
+    InputError
+        Naming ``field`` and the file if it is missing, unreadable or not such a JSON.
+    """
     if not Path(path).is_file():
         raise InputError(field, str(path), "no such file" if not Path(path).exists() else "is not a file")
     try:
@@ -67,8 +94,27 @@ def _by_case(scores: dict[str, Any]) -> dict[str, dict[str, Any]]:
 
 
 def regressions(scores: dict[str, Any], baseline: dict[str, Any]) -> list[Regression]:
-    """Every (case, model, metric) of ``baseline`` that got worse in ``scores``; models or Cases
-    missing from ``scores`` are regressions of every metric (reported with new = inf)."""
+    """Every (case, model, metric) of ``baseline`` that got worse in ``scores``.
+
+    Models or Cases missing from ``scores`` are regressions of every metric (reported with new = inf).
+
+    Parameters
+    ----------
+    scores : dict
+        The current scores JSON (``load_scores``).
+    baseline : dict
+        The baseline scores JSON.
+
+    Returns
+    -------
+    list of Regression
+        In the baseline's order of Cases, models and :data:`METRICS`.
+
+    Raises
+    ------
+    InputError
+        If either is neither a score nor a suite scores JSON.
+    """
     found = []
     current = _by_case(scores)
     for case, models in _by_case(baseline).items():

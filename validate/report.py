@@ -149,14 +149,34 @@ CONTENT_SECURITY_POLICY = (f"default-src 'none'; img-src data:; style-src {_csp_
 def write_report(path: str | os.PathLike, results: list, title: str = "skyref report",
                  sunlight: dict[str, Any] | None = None, experiments: list[dict[str, Any]] | None = None,
                  validation: dict[str, Any] | None = None, models: Sequence[Any] | None = None) -> Path:
-    """Write the HTML report of ``results`` (``CaseResult``s) to ``path`` atomically and
-    return its path. If ``path`` is an existing folder the file is ``path/report.html``. ``sunlight``:
-    the suite's sunlight scores (``validate.sunlight.sunlight_scores``), shown in a section of their own.
-    ``experiments``: research experiment results (``validate.experiments.result.read_results``); by
-    default those found in ``experiments/`` beside the report. ``validation``: a ``validation.json``
-    document of ``skyref validate`` (``validate.checks.read_validation``), shown in a section of its own.
-    ``models``: the model objects scored (``name``, ``description``, ``capabilities``), for the table of
-    models and the leaderboards' tooltips; without them no descriptions are shown."""
+    """Write the HTML report of ``results`` (``CaseResult``s) to ``path`` atomically and return its path.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The file; if it is an existing folder the file is ``path/report.html``.
+    results : list of CaseResult
+        The run's results.
+    title : str
+        The page's title.
+    sunlight : dict, optional
+        The suite's sunlight scores (``validate.sunlight.sunlight_scores``), shown in a section of their
+        own.
+    experiments : list of dict, optional
+        Research experiment results (``validate.experiments.result.read_results``); by default those
+        found in ``experiments/`` beside the report.
+    validation : dict, optional
+        A ``validation.json`` document of ``skyref validate`` (``validate.checks.read_validation``), shown
+        in a section of its own.
+    models : sequence, optional
+        The model objects scored (``name``, ``description``, ``capabilities``), for the table of models and
+        the leaderboards' tooltips; without them no descriptions are shown.
+
+    Returns
+    -------
+    Path
+        The file written.
+    """
     path = Path(path)
     if path.is_dir():
         path = path / REPORT_NAME
@@ -170,7 +190,18 @@ def write_report(path: str | os.PathLike, results: list, title: str = "skyref re
 def report_html(results: list, title: str = "skyref report", sunlight: dict[str, Any] | None = None,
                 experiments: list[dict[str, Any]] | None = None, validation: dict[str, Any] | None = None,
                 models: Sequence[Any] | None = None) -> str:
-    """The report as one HTML string (module docstring); ``models`` as for ``write_report``."""
+    """The report as one HTML string (module docstring).
+
+    Parameters
+    ----------
+    results, title, sunlight, experiments, validation, models
+        As for ``write_report`` (``experiments`` None: none).
+
+    Returns
+    -------
+    str
+        The page.
+    """
     board, aerial_board = leaderboard(results), aerial_leaderboard(results)
     order = [entry["name"] for entry in board["models"]]
     order += [entry["name"] for entry in aerial_board["models"] if entry["name"] not in order]
@@ -277,8 +308,10 @@ def _leaderboard_section(board: dict[str, Any], section_id: str, title: str, not
 
 
 def _models_section(models: dict[str, Any], order: list[str]) -> str:
-    """The table of the models (name → model object): name, capabilities, description; those of the
-    report's ``order`` first; "" without models."""
+    """The table of the models (name → model object).
+
+    Columns name, capabilities, description; those of the report's ``order`` first; "" without models.
+    """
     if not models:
         return ""
     rows = []
@@ -363,8 +396,11 @@ def _gallery_section(results: list, order: list[str], anchors: dict[int, str]) -
 
 
 def _gallery_block(result, order: list[str], anchor: str, bar: str) -> str:
-    """One Case: its link and summary, then its tiles wrapped to the window: the reference (with its
-    exposure and the colour ``bar``) first, then each model of ``order``."""
+    """One Case's gallery block: its link and summary, then its tiles.
+
+    Its link and summary, then its tiles wrapped to the window: the reference (with its exposure and the
+    colour ``bar``) first, then each model of ``order``.
+    """
     exposure = plots.reference_exposure(result)
     reference = _tile("reference", _img(plots.thumbnail(result.reference.radiance, exposure),
                                         f"reference of {result.case_id}", "thumb")
@@ -454,9 +490,12 @@ def _aerial_figures(result, order: list[str]) -> str:
 
 
 def _aerial_image_rows(result, order: list[str]) -> str:
-    """A table: the reference (image, transmittance, in-scattering), then per model its final image at
-    the reference's exposure and the relative errors of its final image, transmittance and
-    in-scattering on the heat maps' scale."""
+    """The rows of an aerial Case's images: the reference's, then each model's.
+
+    The reference (image, transmittance, in-scattering), then per model its final image at the
+    reference's exposure and the relative errors of its final image, transmittance and in-scattering on
+    the heat maps' scale.
+    """
     exposure = plots.reference_exposure(result)
     buffers = result.aerial
     surfaces = surface_pixels(result)
@@ -497,9 +536,12 @@ def _aerial_image_rows(result, order: list[str]) -> str:
 
 
 def _aerial_terms_table(result, order: list[str]) -> str:
-    """Per covering model: which pixels its final image scores, the final image's rrmse on the surfaces and
-    the rrmse and mean relative error of its transmittance and in-scattering, with noise floors; and
-    the Case's composite floor."""
+    """The aerial terms table of a Case: per covering model its scores on the surfaces.
+
+    Which pixels its final image scores, the final image's rrmse on the surfaces and the rrmse and mean
+    relative error of its transmittance and in-scattering, with noise floors; and the Case's composite
+    floor.
+    """
     head = ("<th>model</th><th>final image covers</th><th>final rrmse</th><th>transmittance rrmse</th>"
             "<th>in-scattering rrmse</th><th>in-scattering mean_rel_err</th>")
     rows = []
@@ -606,8 +648,11 @@ def _img(png: bytes, alt: str, css_class: str) -> str:
 
 
 def _number(value: Any) -> str:
-    """``value`` for the page: an integer whole, another number to 3 significant digits without
-    an exponent from 0.001 to 10⁶ (5.877978 → "5.88", 1234.5 → "1230"), "—" for none."""
+    """``value`` as the page prints it.
+
+    An integer whole, another number to 3 significant digits without an exponent from 0.001 to 10⁶
+    (5.877978 → "5.88", 1234.5 → "1230"), "—" for none.
+    """
     finite = number(value)
     if finite is None:
         return "—"

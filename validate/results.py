@@ -2,7 +2,7 @@
 
 A ``CaseResult`` is one reference with every model's image and metrics; the
 runner (``validate.suite``/``skyref score``) builds them, ``validate.report``
-draws them, and ``to_json`` writes the scores JSON of CONTRACT.md. On an aerial
+draws them, and ``to_json`` writes the scores JSON of docs/CONTRACT.md. On an aerial
 Case (``validate.aerial``) a model's image is its final image, composited on the
 reference's G-buffer, and ``ModelResult.aerial`` holds its two terms.
 """
@@ -15,11 +15,13 @@ import numpy as np
 
 @dataclass
 class AerialTerms:
-    """A model's aerial perspective on an aerial Case: its ``transmittance`` and in-scattered
-    radiance ``inscatter`` (H, W, 3, the Case's units), NaN off the reference's surface pixels;
-    their metrics against the reference's ``transmittance.*`` and ``inscatter.*``
-    (``validate.metrics.score``); and ``final_covers``, which pixels the final image scores:
-    "surfaces and sky", or "surfaces only: REASON"."""
+    """A model's aerial perspective on an aerial Case.
+
+    Its ``transmittance`` and in-scattered radiance ``inscatter`` (H, W, 3, the Case's units), NaN off
+    the reference's surface pixels; their metrics against the reference's ``transmittance.*`` and
+    ``inscatter.*`` (``validate.metrics.score``); and ``final_covers``, which pixels the final image
+    scores: "surfaces and sky", or "surfaces only: REASON".
+    """
 
     transmittance: np.ndarray
     inscatter: np.ndarray
@@ -28,17 +30,20 @@ class AerialTerms:
     final_covers: str
 
     def to_json(self) -> dict[str, Any]:
+        """The terms' entry of the scores JSON: ``final_covers`` and both terms' metrics."""
         return {"final_covers": self.final_covers, "transmittance": self.transmittance_metrics,
                 "inscatter": self.inscatter_metrics}
 
 
 @dataclass
 class ModelResult:
-    """One model on one Case. ``image`` (H, W, 3) is radiance in the Case's units, NaN where the
-    pixel is not sky/valid (on an aerial Case: the final image, NaN where not scored);
-    ``metrics`` from ``validate.metrics.score`` of that image; ``not_covered`` is the model's
-    reason when it does not cover the Case (then image and metrics are None/empty); ``aerial``
-    its terms on an aerial Case, else None."""
+    """One model on one Case.
+
+    ``image`` (H, W, 3) is radiance in the Case's units, NaN where the pixel is not sky/valid (on an
+    aerial Case: the final image, NaN where not scored); ``metrics`` from ``validate.metrics.score`` of
+    that image; ``not_covered`` is the model's reason when it does not cover the Case (then image and
+    metrics are None/empty); ``aerial`` its terms on an aerial Case, else None.
+    """
 
     name: str
     image: np.ndarray | None
@@ -48,6 +53,7 @@ class ModelResult:
     aerial: AerialTerms | None = None
 
     def to_json(self) -> dict[str, Any]:
+        """The model's entry of the scores JSON: {"not_covered"}, or its metrics, seconds and aerial terms."""
         if self.not_covered is not None:
             return {"not_covered": self.not_covered}
         data = {"metrics": self.metrics, "seconds": self.seconds}
@@ -67,7 +73,8 @@ class CaseResult:
     is scored on the surfaces). On an aerial Case ``aerial`` is the reference's decomposition
     (``validate.aerial.AerialReference``) and ``composite_floor`` the metrics of that
     decomposition recomposited, surface·transmittance + inscatter, against the radiance on the
-    surface pixels: the error a G-buffer composite cannot avoid; both None on a sky Case."""
+    surface pixels: the error a G-buffer composite cannot avoid; both None on a sky Case.
+    """
 
     case_id: str
     case: Any
@@ -79,6 +86,7 @@ class CaseResult:
     composite_floor: dict[str, Any] | None = None
 
     def to_json(self) -> dict[str, Any]:
+        """The Case's entry of the scores JSON: id, reference path, Case, models, composite floor."""
         data = {"id": self.case_id, "reference": str(self.reference.path), "case": self.case.to_dict(),
                 "models": {name: result.to_json() for name, result in self.models.items()}}
         if self.composite_floor is not None:

@@ -1,7 +1,7 @@
 """Single-scattered sky radiance by direct quadrature: an independent check of renders.
 
-Seed Eq. 15 with one scattering event, for a point sun of unit irradiance per
-wavelength (the ``rgb`` mode's units, sr⁻¹):
+The in-scattering integral of Hoffman & Preetham 2002 (Eq. 15) with one scattering event, for a
+point sun of unit irradiance per wavelength (the ``rgb`` mode's units, sr⁻¹):
 
     L1(d, λ) = ∫_0^t_max T(0, t) Σ_c βsc,c(h(t), λ) Φ_c(μ_s) T_sun(p(t)) dt,
 
@@ -33,8 +33,28 @@ def _sun_cosine_at(t: float, observer_altitude: float, ground_radius: float, vie
 
 def single_scattering_radiance(atmosphere: Atmosphere, observer_altitude: float, sun: np.ndarray,
                                view: np.ndarray, wavelength: np.ndarray, epsrel: float = 1e-6) -> np.ndarray:
-    """L1 (sr⁻¹ per unit solar irradiance) seen along unit ``view`` from ``observer_altitude`` (m),
-    ``sun`` the unit vector toward the sun; one value per wavelength (nm)."""
+    """Single-scattered radiance L1 seen along a view (module docstring).
+
+    Parameters
+    ----------
+    atmosphere : Atmosphere
+        The atmosphere.
+    observer_altitude : float
+        Observer altitude above the ground (m).
+    sun : numpy.ndarray
+        (3,) unit vector toward the sun (observer frame, +Z zenith).
+    view : numpy.ndarray
+        (3,) unit view direction (observer frame).
+    wavelength : array_like
+        Wavelengths (nm), shape (L,).
+    epsrel : float
+        Relative tolerance of ``quad_vec``.
+
+    Returns
+    -------
+    numpy.ndarray
+        L1 (sr⁻¹ per unit solar irradiance), shape (L,); 0 where the view misses the atmosphere.
+    """
     wavelength = np.asarray(wavelength, dtype=float)
     mu_view = float(view[2])
     R = atmosphere.ground_radius

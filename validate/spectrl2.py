@@ -67,8 +67,10 @@ AIRMASS_WAVELENGTH_NM = 550.0
 
 @dataclass(frozen=True)
 class Spectrl2Inputs:
-    """The arguments of ``pvlib.spectrum.spectrl2`` for a horizontal surface (its names and units:
-    degrees, Pa, cm, atm-cm, dimensionless)."""
+    """The arguments of ``pvlib.spectrum.spectrl2`` for a horizontal surface.
+
+    Its names and units: degrees, Pa, cm, atm-cm, dimensionless.
+    """
 
     apparent_zenith: float
     ground_albedo: float
@@ -98,23 +100,65 @@ def _vertical_column(atmosphere: Atmosphere, constituent: Constituent) -> float:
 
 
 def molar_mass_dry_air(co2_ppm: float) -> float:
-    """m_a = (15.0556·[CO2] + 28.9595) g mol⁻¹ of dry air with [CO2] by volume (Bodhaine et al.
-    1999, J. Atmos. Oceanic Technol. 16, 1854), in kg mol⁻¹."""
+    """Molar mass of dry air m_a = (15.0556·[CO2] + 28.9595) g mol⁻¹, [CO2] by volume.
+
+    Bodhaine et al. 1999, J. Atmos. Oceanic Technol. 16, 1854.
+
+    Parameters
+    ----------
+    co2_ppm : float
+        CO2 (ppm by volume).
+
+    Returns
+    -------
+    float
+        m_a (kg mol⁻¹).
+    """
     return (15.0556 * co2_ppm * 1e-6 + 28.9595) * 1e-3
 
 
 def surface_pressure(atmosphere: Atmosphere) -> float:
-    """P = N_col·(m_a/N_A)·g_n (Pa): the weight of the molecular column above the ground, N_col =
-    N(p, T)·∫ρ dh molecules m⁻² of each ``rayleigh_air`` constituent (Bodhaine et al. 1999's
-    τ = σ·P·N_A/(m_a·g), solved for P; standard gravity instead of their latitude's g)."""
+    """Surface pressure P = N_col·(m_a/N_A)·g_n.
+
+    The weight of the molecular column above the ground, N_col = N(p, T)·∫ρ dh molecules m⁻² of each
+    ``rayleigh_air`` constituent (Bodhaine et al. 1999's τ = σ·P·N_A/(m_a·g), solved for P; standard
+    gravity instead of their latitude's g).
+
+    Parameters
+    ----------
+    atmosphere : Atmosphere
+        The atmosphere.
+
+    Returns
+    -------
+    float
+        P (Pa).
+
+    Raises
+    ------
+    InputError
+        If the molecular constituents are not all ``rayleigh_air``.
+    """
     return sum(number_density(c.scattering.pressure, c.scattering.temperature) * _vertical_column(atmosphere, c)
                * molar_mass_dry_air(c.scattering.co2_ppm) / AVOGADRO * STANDARD_GRAVITY
                for c in _rayleigh_air(atmosphere))
 
 
 def ozone_column(atmosphere: Atmosphere) -> float:
-    """The ozone column (atm-cm = 1000 Dobson units) of the ``OzoneAbsorption`` constituents:
-    N·∫ρ dh / (2.687e20 m⁻² per DU) / 1000."""
+    """The ozone column (atm-cm = 1000 Dobson units) of the ``OzoneAbsorption`` constituents.
+
+    N·∫ρ dh / (2.687e20 m⁻² per DU) / 1000.
+
+    Parameters
+    ----------
+    atmosphere : Atmosphere
+        The atmosphere.
+
+    Returns
+    -------
+    float
+        The column (atm-cm); 0 without ozone.
+    """
     dobson = sum(c.absorption.number_density * _vertical_column(atmosphere, c) / DOBSON_UNIT
                  for c in atmosphere.constituents if isinstance(c.absorption, OzoneAbsorption))
     return dobson / 1000.0
@@ -129,8 +173,27 @@ def _haze(atmosphere: Atmosphere) -> tuple[Constituent, ...]:
 
 
 def haze_optical_depths(atmosphere: Atmosphere, wavelength_nm) -> tuple[np.ndarray, np.ndarray]:
-    """(scattering, extinction) vertical optical depths τ(λ) of the haze from the ground to the top:
-    Σ_c ∫ρ_c dh·β_c(λ)."""
+    """Scattering and extinction vertical optical depths τ(λ) of the haze from the ground to the top.
+
+    τ(λ) = Σ_c ∫ρ_c dh·β_c(λ).
+
+    Parameters
+    ----------
+    atmosphere : Atmosphere
+        The atmosphere.
+    wavelength_nm : array_like
+        Wavelengths (nm).
+
+    Returns
+    -------
+    tuple of numpy.ndarray
+        (scattering, extinction) τ, dimensionless, shape (L,).
+
+    Raises
+    ------
+    InputError
+        If the atmosphere has no aerosol.
+    """
     wavelength = np.atleast_1d(np.asarray(wavelength_nm, dtype=float))
     haze = _haze(atmosphere)
     columns = [_vertical_column(atmosphere, c) for c in haze]
@@ -139,21 +202,61 @@ def haze_optical_depths(atmosphere: Atmosphere, wavelength_nm) -> tuple[np.ndarr
 
 
 def angstrom_exponent(tau_1: float, tau_2: float, wavelength_1: float, wavelength_2: float) -> float:
-    """α = −ln(τ₂/τ₁)/ln(λ₂/λ₁): the exponent of Ångström's τ(λ) ∝ λ^(−α) through two points."""
+    """Ångström exponent α = −ln(τ₂/τ₁)/ln(λ₂/λ₁), of τ(λ) ∝ λ^(−α) through two points.
+
+    Parameters
+    ----------
+    tau_1, tau_2 : float
+        Optical depths at the two wavelengths, > 0.
+    wavelength_1, wavelength_2 : float
+        The wavelengths (any one unit, nm here).
+
+    Returns
+    -------
+    float
+        α, dimensionless.
+    """
     return -float(np.log(tau_2 / tau_1) / np.log(wavelength_2 / wavelength_1))
 
 
 def wavelength_variation_factor(albedo_400: float, albedo_700: float) -> float:
-    """ω′ of SPECTRL2's ω(λ) = ω₄₀₀·exp(−ω′·ln²(λ/400 nm)) (Bird & Riordan 1986, Eq. 3-16) through
-    the albedo at 400 and 700 nm: ω′ = −ln(ω₇₀₀/ω₄₀₀)/ln²(700/400)."""
+    """Wavelength variation factor ω′ of SPECTRL2's ω(λ) = ω₄₀₀·exp(−ω′·ln²(λ/400 nm)).
+
+    Bird & Riordan 1986, Eq. 3-16, through the albedo at 400 and 700 nm: ω′ = −ln(ω₇₀₀/ω₄₀₀)/ln²(700/400).
+
+    Parameters
+    ----------
+    albedo_400, albedo_700 : float
+        Single-scattering albedo at 400 and 700 nm, in (0, 1].
+
+    Returns
+    -------
+    float
+        ω′, dimensionless.
+    """
     return -float(np.log(albedo_700 / albedo_400) / np.log(700.0 / 400.0) ** 2)
 
 
 def aerosol_inputs(atmosphere: Atmosphere) -> dict[str, float]:
-    """SPECTRL2's aerosol arguments (module docstring): ``aerosol_turbidity_500nm`` τ_a(500 nm),
-    ``alpha``, ``scattering_albedo_400nm``, ``wavelength_variation_factor`` and
-    ``aerosol_asymmetry_factor`` (the haze phase functions' mean cosine ⟨μ⟩, weighted by their
-    scattering optical depth at 550 nm)."""
+    """SPECTRL2's aerosol arguments (module docstring).
+
+    Parameters
+    ----------
+    atmosphere : Atmosphere
+        The atmosphere.
+
+    Returns
+    -------
+    dict
+        ``aerosol_turbidity_500nm`` τ_a(500 nm), ``alpha``, ``scattering_albedo_400nm``,
+        ``wavelength_variation_factor`` and ``aerosol_asymmetry_factor`` (the haze phase functions' mean
+        cosine ⟨μ⟩, weighted by their scattering optical depth at 550 nm), all dimensionless.
+
+    Raises
+    ------
+    InputError
+        If the atmosphere has no aerosol.
+    """
     wavelengths = np.array([500.0, *ANGSTROM_PAIR_NM, *ALBEDO_PAIR_NM])
     scattering, extinction = haze_optical_depths(atmosphere, wavelengths)
     albedo = scattering / extinction
@@ -168,8 +271,23 @@ def aerosol_inputs(atmosphere: Atmosphere) -> dict[str, float]:
 
 
 def relative_airmass(atmosphere: Atmosphere, sun_elevation_deg: float) -> float:
-    """m = τ_m(slant)/τ_m(vertical) at 550 nm: the molecular column toward the sun from the ground
-    over the vertical one, straight rays through the atmosphere's sphere (≈ 1/sin e high up)."""
+    """Relative air mass m = τ_m(slant)/τ_m(vertical) at 550 nm.
+
+    The molecular column toward the sun from the ground over the vertical one, straight rays through the
+    atmosphere's sphere (≈ 1/sin e high up).
+
+    Parameters
+    ----------
+    atmosphere : Atmosphere
+        The atmosphere.
+    sun_elevation_deg : float
+        Sun elevation e (deg).
+
+    Returns
+    -------
+    float
+        m, dimensionless, ≥ 1.
+    """
     molecular = replace(atmosphere, constituents=scatterers(atmosphere)[0])
     mu = np.sin(np.radians(sun_elevation_deg))
     slant, vertical = optical_depth(molecular, [AIRMASS_WAVELENGTH_NM], 0.0, np.array([mu, 1.0]), 1e12)[:, 0]
@@ -177,7 +295,25 @@ def relative_airmass(atmosphere: Atmosphere, sun_elevation_deg: float) -> float:
 
 
 def spectrl2_inputs(atmosphere: Atmosphere, sun_elevation_deg: float) -> Spectrl2Inputs:
-    """SPECTRL2's arguments for the sun at ``sun_elevation_deg`` (> 0) over ``atmosphere``'s ground."""
+    """SPECTRL2's arguments for the sun at ``sun_elevation_deg`` over ``atmosphere``'s ground.
+
+    Parameters
+    ----------
+    atmosphere : Atmosphere
+        The atmosphere.
+    sun_elevation_deg : float
+        Sun elevation (deg), in (0, 90].
+
+    Returns
+    -------
+    Spectrl2Inputs
+        The arguments.
+
+    Raises
+    ------
+    InputError
+        If the sun is not above the horizon, the molecules are not ``rayleigh_air`` or there is no aerosol.
+    """
     if not 0.0 < sun_elevation_deg <= 90.0:
         raise InputError("sun_elevation_deg", sun_elevation_deg,
                          "must be in (0, 90] (SPECTRL2 needs a sun above the horizon)")
@@ -189,9 +325,11 @@ def spectrl2_inputs(atmosphere: Atmosphere, sun_elevation_deg: float) -> Spectrl
 
 @dataclass(frozen=True)
 class Spectrl2Irradiance:
-    """SPECTRL2 on a horizontal surface, linear Rec.709 (3,) W m⁻² for the G173 sun (module
-    docstring): ``global_horizontal`` = ``direct_horizontal`` + ``diffuse_horizontal``;
-    ``extraterrestrial_ratio`` (3,) SPECTRL2's own sun (at 1 au) over G173, on the Case's bands."""
+    """SPECTRL2 on a horizontal surface, linear Rec.709 (3,) W m⁻² for the G173 sun (module docstring).
+
+    ``global_horizontal`` = ``direct_horizontal`` + ``diffuse_horizontal``; ``extraterrestrial_ratio``
+    (3,) SPECTRL2's own sun (at 1 au) over G173, on the Case's bands.
+    """
 
     inputs: Spectrl2Inputs
     global_horizontal: np.ndarray
@@ -200,14 +338,32 @@ class Spectrl2Irradiance:
     extraterrestrial_ratio: np.ndarray
 
     def to_json(self) -> dict[str, Any]:
+        """The inputs and every component as JSON-ready lists."""
         return {"inputs": asdict(self.inputs), **{k: getattr(self, k).tolist() for k in (
             "global_horizontal", "direct_horizontal", "diffuse_horizontal", "extraterrestrial_ratio")}}
 
 
 def spectrl2_irradiance(case: Any) -> Spectrl2Irradiance:
-    """SPECTRL2 configured to a spectral Case's atmosphere and sun (``spectrl2_inputs``), each component
-    per unit of SPECTRL2's top-of-atmosphere spectrum, interpolated to ``case.wavelengths`` and
-    reduced with the G173 sun by ``mode_radiance``."""
+    """SPECTRL2 configured to a spectral Case's atmosphere and sun (``spectrl2_inputs``).
+
+    Each component per unit of SPECTRL2's top-of-atmosphere spectrum, interpolated to
+    ``case.wavelengths`` and reduced with the G173 sun by ``mode_radiance``.
+
+    Parameters
+    ----------
+    case : Case
+        A spectral-mode Case with the sun above the horizon.
+
+    Returns
+    -------
+    Spectrl2Irradiance
+        The components, linear Rec.709 (3,) W m⁻² (CIE-weighted).
+
+    Raises
+    ------
+    InputError
+        If the Case is not spectral, or its atmosphere cannot be configured (``spectrl2_inputs``).
+    """
     from pvlib.irradiance import get_extra_radiation
     from pvlib.spectrum import spectrl2
 

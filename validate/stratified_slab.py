@@ -1,5 +1,6 @@
-"""A skyref atmosphere as a plane-parallel slab of homogeneous layers, for the successive-orders
-solver (``validate.plane_parallel``).
+"""A skyref atmosphere as a plane-parallel slab of homogeneous layers.
+
+For the successive-orders solver (``validate.plane_parallel``).
 
 On a flat planet (the plane-parallel limit) the air between the ground and the top of the
 atmosphere (``Atmosphere.thickness``) is a slab in which constituent c has the density ρ_c(z) of
@@ -10,7 +11,8 @@ its profile. Cut at altitudes 0 = z_0 < z_1 < … < z_N = top, layer k holds the
 
 so that its optical depth τ_k = Σ_c N_c,k βex,c(λ), its single-scattering albedo
 ω_k = Σ_c N_c,k βsc,c(λ) / τ_k and its phase function Σ_c w_c,k Φ_c, w_c,k the constituent's share
-of the layer's scattering (``Layer.mixture``; coefficients add over constituents, seed Eq. 4, 8, 9).
+of the layer's scattering (``Layer.mixture``; coefficients add over constituents, Hoffman & Preetham
+2002, Eqs. 4, 8, 9).
 Each layer carries the exact amount of every constituent; only how they are spread inside it is
 averaged. That layering error falls as O(N⁻²) (a layer's properties vary linearly across it to
 first order, and the first-order error of replacing them by their mean cancels) and is measured
@@ -34,15 +36,51 @@ DEPTH_TABLE = 1025
 
 
 def depth_above(atmosphere: Atmosphere, wavelength: float, altitude: np.ndarray) -> np.ndarray:
-    """Vertical optical depth (dimensionless) of the air between each altitude (m) and the top."""
+    """Vertical optical depth of the air between each altitude and the top.
+
+    Parameters
+    ----------
+    atmosphere : Atmosphere
+        The atmosphere.
+    wavelength : float
+        Wavelength (nm).
+    altitude : numpy.ndarray
+        Altitudes above the ground (m), in [0, top].
+
+    Returns
+    -------
+    numpy.ndarray
+        τ, dimensionless, the shape of ``altitude``.
+    """
     altitude = np.asarray(altitude, dtype=float)
     return optical_depth(atmosphere, [wavelength], altitude, 1.0, atmosphere.thickness - altitude)[..., 0]
 
 
 def layer_altitudes(atmosphere: Atmosphere, wavelength: float, layers: int) -> np.ndarray:
-    """The cuts z_0 = 0 < … < z_N = top (m): ``layers`` layers of equal vertical optical depth at
-    ``wavelength`` (nm; from a table of ``DEPTH_TABLE`` altitudes, interpolated), plus every
-    density breakpoint inside the atmosphere."""
+    """The cuts z_0 = 0 < … < z_N = top (m).
+
+    ``layers`` layers of equal vertical optical depth at ``wavelength`` (from a table of
+    ``DEPTH_TABLE`` altitudes, interpolated), plus every density breakpoint inside the atmosphere.
+
+    Parameters
+    ----------
+    atmosphere : Atmosphere
+        The atmosphere.
+    wavelength : float
+        Wavelength (nm).
+    layers : int
+        Layers of equal optical depth, ≥ 1.
+
+    Returns
+    -------
+    numpy.ndarray
+        The cuts (m), increasing, shape (N + 1,).
+
+    Raises
+    ------
+    InputError
+        If ``layers`` < 1.
+    """
     if layers < 1:
         raise InputError("layers", layers, "must be >= 1")
     top = atmosphere.thickness
@@ -55,8 +93,27 @@ def layer_altitudes(atmosphere: Atmosphere, wavelength: float, layers: int) -> n
 
 
 def stratified_slab(atmosphere: Atmosphere, wavelength: float, layers: int) -> Slab:
-    """The atmosphere at ``wavelength`` (nm) as a ``Slab`` of the layers between the cuts of
-    ``layer_altitudes`` (top first) over its Lambertian ground (module docstring)."""
+    """The atmosphere at one wavelength as a ``Slab`` over its Lambertian ground (module docstring).
+
+    Parameters
+    ----------
+    atmosphere : Atmosphere
+        The atmosphere.
+    wavelength : float
+        Wavelength (nm).
+    layers : int
+        Layers of equal optical depth (``layer_altitudes``), ≥ 1.
+
+    Returns
+    -------
+    Slab
+        The layers between the cuts of ``layer_altitudes``, top first.
+
+    Raises
+    ------
+    InputError
+        If ``layers`` < 1.
+    """
     edges = layer_altitudes(atmosphere, wavelength, layers)
     lows, thickness = edges[:-1], np.diff(edges)
     band = np.array([float(wavelength)])

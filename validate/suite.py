@@ -1,8 +1,7 @@
-"""The suite runner: references from the cache, every applicable model scored, the scores
-JSON and the HTML report written.
+"""The suite runner: references from the cache, every applicable model scored, scores JSON and HTML report written.
 
 ``run_suite`` renders what the cache lacks, scores each model on each Case
-(``evaluate.case_result``), and writes ``scores.json`` (CONTRACT.md, one entry per
+(``evaluate.case_result``), and writes ``scores.json`` (docs/CONTRACT.md, one entry per
 Case plus the sky and the aerial leaderboards) and ``report.html`` into the output folder. Images from an
 engine (``images``: a folder of ``<case id>.exr`` with R, G, B channels) are scored as
 one more model. With a ``scheduler`` (a ``dask.distributed`` address or Client) the
@@ -38,9 +37,25 @@ from skyref.validate.sunlight import sunlight_scores
 
 
 def engine_image(folder: Path, case_id: str) -> np.ndarray | None:
-    """The R, G, B image ``<folder>/<case_id>.exr`` from an engine, or None if it is missing;
-    InputError naming the file if it is unreadable, truncated or lacks R, G or B
-    (``scenes.reference.read_exr``)."""
+    """The R, G, B image ``<folder>/<case_id>.exr`` from an engine, or None if it is missing.
+
+    Parameters
+    ----------
+    folder : Path
+        The engine's folder.
+    case_id : str
+        The Case.
+
+    Returns
+    -------
+    numpy.ndarray or None
+        (H, W, 3) float64 in the Case's units, or None if the file is missing.
+
+    Raises
+    ------
+    InputError
+        Naming the file if it is unreadable, truncated or lacks R, G or B (``scenes.reference.read_exr``).
+    """
     path = folder / f"{case_id}.exr"
     if not path.is_file():
         return None
@@ -51,9 +66,28 @@ def engine_image(folder: Path, case_id: str) -> np.ndarray | None:
 
 
 def check_engine_folder(folder: str | os.PathLike, case_ids: list[str], field: str = "--model-images") -> Path:
-    """The folder of an engine's images as a Path, or InputError naming ``field`` unless it is a
-    folder holding the image ``<case id>.exr`` of at least one of ``case_ids`` (else every Case
-    would be "not covered" and a CI run would pass on nothing), checked before any work."""
+    """The folder of an engine's images as a Path, checked before any work.
+
+    Parameters
+    ----------
+    folder : str or os.PathLike
+        The folder.
+    case_ids : list of str
+        The run's Cases.
+    field : str
+        The option the error names.
+
+    Returns
+    -------
+    Path
+        The folder.
+
+    Raises
+    ------
+    InputError
+        Naming ``field`` unless it is a folder holding the image ``<case id>.exr`` of at least one of
+        ``case_ids`` (else every Case would be "not covered" and a CI run would pass on nothing).
+    """
     path = Path(folder)
     if not path.is_dir():
         raise InputError(field, str(folder), "no such folder" if not path.exists() else "is not a folder")
@@ -65,10 +99,28 @@ def check_engine_folder(folder: str | os.PathLike, case_ids: list[str], field: s
 
 
 def checked_engine_name(folder: Path, name: str | None, models: list[Any]) -> str:
-    """The name the engine images in ``folder`` are scored under: ``name`` (``--engine-name``), else
-    the folder's name. InputError if it is empty or is the name of a model scored with them (one row
-    would replace the other; give the engine a stable ``--engine-name`` so that renaming the folder
-    keeps its baseline entries)."""
+    """The name the engine images in ``folder`` are scored under.
+
+    Parameters
+    ----------
+    folder : Path
+        The engine's folder.
+    name : str or None
+        ``--engine-name``; None: the folder's name.
+    models : list
+        The models scored with the images.
+
+    Returns
+    -------
+    str
+        The name.
+
+    Raises
+    ------
+    InputError
+        If it is empty or is the name of a model scored with them (one row would replace the other; give
+        the engine a stable ``--engine-name`` so that renaming the folder keeps its baseline entries).
+    """
     field = "--model-images" if name is None else "--engine-name"
     name = (folder.name or "engine") if name is None else name
     if not name.strip():
@@ -83,12 +135,14 @@ class _EngineImages:
     """A folder of engine images scored as a model named ``name``."""
 
     def __init__(self, folder: Path, name: str):
+        """The images of ``folder`` under the model name ``name``."""
         self.folder = folder
         self.name = name
         self.description = f"an engine's images from {folder}, scored on each Case it has an image for"
         self.capabilities = frozenset({SKY, AERIAL})
 
     def result(self, result: CaseResult) -> ModelResult:
+        """The engine's image scored on one Case, or not covered without one (InputError if it is bad)."""
         image = engine_image(self.folder, result.case_id)
         if image is None:
             return ModelResult(self.name, None, not_covered=f"no {result.case_id}.exr in {self.folder}")
@@ -105,13 +159,39 @@ class _EngineImages:
 
 
 def suite_scores(results: list[CaseResult]) -> dict[str, Any]:
-    """The scores JSON of a suite run (CONTRACT.md): every Case, the sky and the aerial leaderboards."""
+    """The scores JSON of a suite run (docs/CONTRACT.md): every Case, the sky and the aerial leaderboards.
+
+    Parameters
+    ----------
+    results : list of CaseResult
+        The run's results.
+
+    Returns
+    -------
+    dict
+        {"cases", "leaderboard", "aerial_leaderboard"}, JSON-ready.
+    """
     return {"cases": [r.to_json() for r in results], "leaderboard": leaderboard(results),
             "aerial_leaderboard": aerial_leaderboard(results)}
 
 
 def render_on_cluster(cases: list[SuiteCase], cache: ReferenceCache, scheduler: Any) -> dict[str, str]:
-    """Render the references ``cache`` lacks on a dask cluster; case id → "rendered"/"extended"."""
+    """Render the references ``cache`` lacks on a dask cluster.
+
+    Parameters
+    ----------
+    cases : list of SuiteCase
+        The suite's Cases.
+    cache : ReferenceCache
+        The cache, written here as the renders come back.
+    scheduler : str or dask.distributed.Client
+        The cluster.
+
+    Returns
+    -------
+    dict
+        case id → "rendered" or "extended", for each Case rendered.
+    """
     from dask.distributed import as_completed
 
     with cluster_client(scheduler) as client:
@@ -127,14 +207,28 @@ def render_on_cluster(cases: list[SuiteCase], cache: ReferenceCache, scheduler: 
 
 
 #: Estimated seconds per sample (one sample of one pixel) of a reference render, by mode: the fast
-#: integrator on one thread, from ``benchmarks/suite_cost.py`` (README: 8.8–11 s for a 128×64 rgb
-#: latlong at 256 spp, ~4.7e-6 s a sample; spectral ~1.3× that). An estimate of this kind of machine.
+#: integrator on one thread, ~4.7e-6 s a sample in rgb and 1.3× that in spectral, from the pilots of
+#: ``benchmarks/suite_cost.py`` (timings in benchmarks/README.md). An estimate of this kind of machine.
 SECONDS_PER_SAMPLE = {"rgb": 4.7e-6, "spectral": 1.3 * 4.7e-6}
 
 
 def suite_plan(cases: list[SuiteCase], out: str | os.PathLike) -> dict[str, int]:
-    """Case id → the samples per pixel still to render for its reference in ``out``'s cache (0:
-    cached); reads the cache, renders nothing."""
+    """The samples per pixel still to render for each Case's reference in ``out``'s cache.
+
+    Reads the cache, renders nothing.
+
+    Parameters
+    ----------
+    cases : list of SuiteCase
+        The suite's Cases.
+    out : str or os.PathLike
+        The output folder (its cache is ``out/references``).
+
+    Returns
+    -------
+    dict
+        case id → spp still to render (0: cached).
+    """
     folder = Path(out) / "references"
     cache = ReferenceCache(folder) if folder.is_dir() else None  # (creating no folder)
     plan = {}
@@ -145,14 +239,42 @@ def suite_plan(cases: list[SuiteCase], out: str | os.PathLike) -> dict[str, int]
 
 
 def estimated_seconds(cases: list[SuiteCase], plan: dict[str, int]) -> float:
-    """The estimated render time of ``plan`` (``suite_plan``): spp × pixels × ``SECONDS_PER_SAMPLE``."""
+    """The estimated render time of ``plan`` (``suite_plan``): spp × pixels × ``SECONDS_PER_SAMPLE``.
+
+    Parameters
+    ----------
+    cases : list of SuiteCase
+        The suite's Cases.
+    plan : dict
+        case id → spp to render.
+
+    Returns
+    -------
+    float
+        Seconds on one thread.
+    """
     return sum(plan[c.case_id] * c.case.camera["width"] * c.case.camera["height"] * SECONDS_PER_SAMPLE[c.case.mode]
                for c in cases)
 
 
 def plan_line(cases: list[SuiteCase], out: str | os.PathLike) -> str:
-    """One line: how many Cases, how many references are cached and how many will be rendered,
-    and the estimated render time (``estimated_seconds``)."""
+    """One line on the plan of a run.
+
+    How many Cases, how many references are cached and how many will be rendered, and the estimated
+    render time (``estimated_seconds``).
+
+    Parameters
+    ----------
+    cases : list of SuiteCase
+        The suite's Cases.
+    out : str or os.PathLike
+        The output folder.
+
+    Returns
+    -------
+    str
+        The line.
+    """
     plan = suite_plan(cases, out)
     todo = sum(1 for spp in plan.values() if spp)
     seconds = estimated_seconds(cases, plan)
@@ -162,6 +284,7 @@ def plan_line(cases: list[SuiteCase], out: str | os.PathLike) -> str:
 
 
 def _duration(seconds: float) -> str:
+    """``seconds`` in s, min or h, whichever reads best."""
     if seconds < 60:
         return f"{seconds:.0f} s"
     if seconds < 3600:
@@ -175,14 +298,47 @@ def run_suite(cases: list[SuiteCase], out: str | os.PathLike, models: list[Any],
               deterministic: bool = True,
               pass_progress: Callable[[str, int, int], None] | None = None,
               engine_name: str | None = None) -> list[CaseResult]:
-    """Score ``models`` on every Case; write ``scores.json`` and ``report.html`` into ``out``;
-    ``progress(case_id, what)`` after each Case ("cached", "rendered" or "extended"); missing
-    references rendered on the ``scheduler``'s cluster when one is given. ``sun_models`` are scored
-    on the sunlight Cases (default: those of ``models`` with the sun capability). ``validation``: a
-    ``validation.json`` document of ``skyref validate``, for the report's section. ``deterministic``
-    False renders the references missing here on every Dr.Jit thread (``ReferenceCache``).
-    ``pass_progress(case_id, done, total)`` after each pass of a reference rendered here. The engine's
-    ``images`` are scored under ``engine_name`` (default: their folder's name)."""
+    """Score ``models`` on every Case.
+
+    Write ``scores.json`` and ``report.html`` into ``out``.
+
+    Parameters
+    ----------
+    cases : list of SuiteCase
+        The suite's Cases.
+    out : str or os.PathLike
+        The output folder (created if missing; its cache is ``out/references``).
+    models : list
+        The models.
+    images : Path, optional
+        A folder of engine images scored as one more model.
+    progress : callable, optional
+        ``progress(case_id, what)`` after each Case ("cached", "rendered" or "extended").
+    scheduler : str or dask.distributed.Client, optional
+        Missing references are rendered on its cluster when one is given.
+    sun_models : list, optional
+        Scored on the sunlight Cases (default: those of ``models`` with the sun capability).
+    validation : dict, optional
+        A ``validation.json`` document of ``skyref validate``, for the report's section.
+    deterministic : bool
+        False renders the references missing here on every Dr.Jit thread (``ReferenceCache``).
+    pass_progress : callable, optional
+        ``pass_progress(case_id, done, total)`` after each pass of a reference rendered here.
+    engine_name : str, optional
+        The name the engine's ``images`` are scored under (default: their folder's name).
+
+    Returns
+    -------
+    list of CaseResult
+        One per Case, in order.
+
+    Raises
+    ------
+    InputError
+        If the engine's name or an engine image is bad.
+    ModelError
+        If a model raises or returns bad values.
+    """
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     cache = ReferenceCache(out / "references", deterministic)
@@ -210,9 +366,24 @@ def run_suite(cases: list[SuiteCase], out: str | os.PathLike, models: list[Any],
 
 
 def export_cases(cases: list[SuiteCase], folder: str | os.PathLike) -> list[Path]:
-    """Write each Case as ``<case id>.json`` (camera, sun, observer, atmosphere, mode, units) and its
-    G-buffer ``<case id>.gbuffer.exr`` (per-pixel directions; an aerial Case's depth, normals and
-    albedos: ``scenes.gbuffer``): what an engine needs to render the same images. Returns the JSON paths."""
+    """Write each Case and its G-buffer: what an engine needs to render the same images.
+
+    Each Case as ``<case id>.json`` (camera, sun, observer, atmosphere, mode, units) and its G-buffer
+    ``<case id>.gbuffer.exr`` (per-pixel directions; an aerial Case's depth, normals and albedos:
+    ``scenes.gbuffer``).
+
+    Parameters
+    ----------
+    cases : list of SuiteCase
+        The suite's Cases.
+    folder : str or os.PathLike
+        The folder (created if missing).
+
+    Returns
+    -------
+    list of Path
+        The JSON paths.
+    """
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     paths = []

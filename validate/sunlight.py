@@ -1,5 +1,7 @@
-"""Sunlight scores: each sun model's direct sun against the exact one, and the horizontal irradiance
-of the sky references.
+"""Sunlight scores: the sun models' direct sun and the sky references' horizontal irradiance.
+
+Each sun model's direct sun against the exact one, and the horizontal irradiance of the sky
+references.
 
 Direct sun (``direct_sun_scores``). The sunlight Cases are the sun at :data:`SUN_ELEVATIONS_DEG`
 (−1° to 90°, dense near the horizon), seen from :data:`OBSERVER_ALTITUDES_M` (2 m and 10 km), in
@@ -31,7 +33,7 @@ observer (``scenes.sunlight.horizontal_irradiance``: the rendered sky integrated
 the exact direct sun; with its standard error) and each covering model's diffuse irradiance from its
 image on the same pixels, with its relative error per channel.
 
-Values are in JSON form (lists, None where not finite), as ``scores.json`` stores them (CONTRACT.md).
+Values are in JSON form (lists, None where not finite), as ``scores.json`` stores them (docs/CONTRACT.md).
 """
 
 import json
@@ -56,18 +58,41 @@ OBSERVER_ALTITUDES_M = (2.0, 10e3)
 CHANNELS = {"rgb": ("R", "G", "B"), "spectral": ("X", "Y", "Z")}
 """The channels of the direct sun's scores per mode."""
 
-SKY_PROJECTIONS = ("latlong", "fisheye")
+HEMISPHERE_PROJECTIONS = ("latlong", "fisheye")
 """Projections whose images cover the upper hemisphere (``scenes.sunlight.horizontal_weights``)."""
 
 
 def atmosphere_label(atmosphere: Any) -> str:
-    """The atmosphere's name, with ``-T<T>`` for a turbidity aerosol (as the suite's Case ids)."""
+    """The atmosphere's name, with ``-T<T>`` for a turbidity aerosol (as the suite's Case ids).
+
+    Parameters
+    ----------
+    atmosphere : Atmosphere
+        The atmosphere.
+
+    Returns
+    -------
+    str
+        E.g. "earth-preetham-T5".
+    """
     return atmosphere.name + "".join(f"-T{t:g}" for t in aerosol_turbidities(atmosphere))
 
 
 def sunlight_groups(cases: list[Any]) -> list[tuple[str, Any, str]]:
-    """(label, atmosphere, mode) of the distinct atmospheres and modes of ``cases``, in order of first
-    appearance; atmospheres that differ only in their ground albedo are one (the first one's)."""
+    """The distinct atmospheres and modes of ``cases``, in order of first appearance.
+
+    Atmospheres that differ only in their ground albedo are one (the first one's).
+
+    Parameters
+    ----------
+    cases : list of Case
+        The Cases.
+
+    Returns
+    -------
+    list of (str, Atmosphere, str)
+        (label, atmosphere, mode) per group.
+    """
     groups: dict[str, tuple[str, Any, str]] = {}
     for case in cases:
         air = case.atmosphere.to_dict()
@@ -83,14 +108,35 @@ def _json(values: np.ndarray) -> list:
 
 
 def sun_channels(sun: DirectSun) -> np.ndarray:
-    """(n, 3) the scored channels of the sun's irradiance (:data:`CHANNELS`): as it is in rgb mode, its
-    CIE XYZ in spectral mode (``DirectSun.irradiance`` is linear Rec.709 there)."""
+    """The scored channels of the sun's irradiance (:data:`CHANNELS`).
+
+    Parameters
+    ----------
+    sun : DirectSun
+        A direct sun.
+
+    Returns
+    -------
+    numpy.ndarray
+        (n, 3): the irradiance as it is in rgb mode (per unit top-of-atmosphere irradiance), its CIE XYZ
+        in spectral mode (W m⁻², CIE-weighted; ``DirectSun.irradiance`` is linear Rec.709 there).
+    """
     return sun.irradiance if sun.mode == "rgb" else rec709_to_xyz(sun.irradiance)
 
 
 def sun_colour_difference(model: DirectSun, exact: DirectSun) -> np.ndarray:
-    """CIEDE2000 (n,) of the model's sun colours against the exact ones, both XYZ divided by the exact
-    Y; NaN where the exact Y ≤ 0 or the model's row is NaN."""
+    """CIEDE2000 of the model's sun colours against the exact ones, both XYZ divided by the exact Y.
+
+    Parameters
+    ----------
+    model, exact : DirectSun
+        The model's and the exact direct sun, at the same elevations.
+
+    Returns
+    -------
+    numpy.ndarray
+        ΔE₀₀ (n,); NaN where the exact Y ≤ 0 or the model's row is NaN.
+    """
     xyz_model, xyz_exact = rec709_to_xyz(model.irradiance), rec709_to_xyz(exact.irradiance)
     luminance = xyz_exact[:, 1:2]
     with np.errstate(invalid="ignore", divide="ignore"):
@@ -99,7 +145,18 @@ def sun_colour_difference(model: DirectSun, exact: DirectSun) -> np.ndarray:
 
 
 def model_sun_scores(model_sun: DirectSun, exact: DirectSun) -> dict[str, Any]:
-    """One model's scores against the exact direct sun (module docstring)."""
+    """One model's scores against the exact direct sun (module docstring).
+
+    Parameters
+    ----------
+    model_sun, exact : DirectSun
+        The model's and the exact direct sun, at the same elevations.
+
+    Returns
+    -------
+    dict
+        {"values", "relative_error", "absolute_error", "delta_e2000", "not_covered"}, JSON-ready.
+    """
     m, r = sun_channels(model_sun), sun_channels(exact)
     with np.errstate(invalid="ignore", divide="ignore"):
         relative = np.where(r != 0, (m - r) / np.abs(r), np.nan)
@@ -110,11 +167,27 @@ def model_sun_scores(model_sun: DirectSun, exact: DirectSun) -> dict[str, Any]:
 def direct_sun_scores(models: list[Any], groups: list[tuple[str, Any, str]],
                       elevations_deg: tuple[float, ...] = SUN_ELEVATIONS_DEG,
                       altitudes_m: tuple[float, ...] = OBSERVER_ALTITUDES_M) -> dict[str, Any]:
-    """Every model (capability SUN) against the exact direct sun, for each (label, atmosphere, mode)
-    of ``groups`` at every observer altitude (m) and sun elevation (degrees): {"sun_elevation_deg",
-    "observer_altitude_m", "refraction", "groups": [{"atmosphere", "observer_altitude_m", "mode",
-    "channels", "exact", "hidden", "models": {name: {"values", "relative_error", "absolute_error",
-    "delta_e2000", "not_covered"}}}], "summary": {name: ``sun_summary``}} (module docstring)."""
+    """Every model (capability SUN) against the exact direct sun (module docstring).
+
+    Parameters
+    ----------
+    models : list
+        The sun models.
+    groups : list of (str, Atmosphere, str)
+        (label, atmosphere, mode) per group (``sunlight_groups``).
+    elevations_deg : tuple of float
+        Sun elevations (deg).
+    altitudes_m : tuple of float
+        Observer altitudes (m).
+
+    Returns
+    -------
+    dict
+        {"sun_elevation_deg", "observer_altitude_m", "refraction", "groups": [{"atmosphere",
+        "observer_altitude_m", "mode", "channels", "exact", "hidden", "models": {name: {"values",
+        "relative_error", "absolute_error", "delta_e2000", "not_covered"}}}], "summary": {name:
+        ``sun_summary``}}.
+    """
     entries = []
     for label, atmosphere, mode in groups:
         for altitude in altitudes_m:
@@ -131,14 +204,29 @@ def direct_sun_scores(models: list[Any], groups: list[tuple[str, Any, str]],
 
 
 def _worst(values: list[float], key=abs) -> float | None:
+    """The largest of ``values`` by ``key`` (magnitude by default), None if there are none."""
     return max(values, key=key) if values else None
 
 
 def sun_summary(groups: list[dict[str, Any]], name: str, n_elevations: int) -> dict[str, Any]:
-    """Per elevation, the worst of one model over ``groups`` (``direct_sun_scores`` entries) and
-    channels: ``relative_error`` (signed, largest magnitude), ``delta_e2000`` (largest),
-    ``hidden_absolute_error`` (largest magnitude on hidden rows); ``covered`` and ``rows`` count the
-    (group, elevation) rows it covers and all of them."""
+    """Per elevation, the worst of one model over ``groups`` (``direct_sun_scores`` entries) and channels.
+
+    Parameters
+    ----------
+    groups : list of dict
+        ``direct_sun_scores``'s group entries.
+    name : str
+        The model.
+    n_elevations : int
+        Number of sun elevations.
+
+    Returns
+    -------
+    dict
+        ``relative_error`` (signed, largest magnitude), ``delta_e2000`` (largest),
+        ``hidden_absolute_error`` (largest magnitude on hidden rows), each a list per elevation;
+        ``covered`` and ``rows`` count the (group, elevation) rows it covers and all of them.
+    """
     relative, colour, hidden = ([[] for _ in range(n_elevations)] for _ in range(3))
     covered = 0
     for group in groups:
@@ -158,13 +246,25 @@ def sun_summary(groups: list[dict[str, Any]], name: str, n_elevations: int) -> d
 
 
 def horizontal_irradiance_scores(results: list[Any]) -> list[dict[str, Any]]:
-    """Per sky Case (latlong or fisheye) of ``results`` (``CaseResult``s): {"id", "global", "direct",
-    "diffuse", "stderr" (of diffuse and global), "models": {name: {"diffuse", "relative_error"} or
-    {"not_covered"}}}, each a (3,) list in the mode's irradiance units (module docstring)."""
+    """Horizontal irradiance of each sky Case (latlong or fisheye) and of its models (module docstring).
+
+    Parameters
+    ----------
+    results : list of CaseResult
+        The suite's results; other Cases are skipped.
+
+    Returns
+    -------
+    list of dict
+        Per sky Case {"id", "sun_elevation_deg", "global", "direct", "diffuse", "stderr" (of diffuse and
+        global), "models": {name: {"diffuse", "relative_error"} or {"not_covered"}}}, each a (3,) list in
+        the mode's irradiance units (per unit top-of-atmosphere irradiance in rgb mode, W m⁻²
+        CIE-weighted in spectral mode).
+    """
     entries = []
     for result in results:
         case = result.case
-        if getattr(case, "scene", None) is not None or case.camera.get("projection") not in SKY_PROJECTIONS:
+        if getattr(case, "scene", None) is not None or case.camera.get("projection") not in HEMISPHERE_PROJECTIONS:
             continue
         reference = horizontal_irradiance(case, result.reference)
         weights = horizontal_weights(case.camera)
@@ -185,9 +285,23 @@ def horizontal_irradiance_scores(results: list[Any]) -> list[dict[str, Any]]:
 
 
 def sunlight_scores(cases: list[Any], models: list[Any]) -> Callable[[list[Any]], dict[str, Any]]:
-    """The "sunlight" entry of ``scores.json`` in two steps: ``direct_sun_scores`` of ``models`` over the
-    atmospheres and modes of ``cases`` now (they need no reference: a sun model that fails, fails
-    before any render), and a function that, given the suite's results, returns {"direct_sun": those
-    scores, "horizontal_irradiance": ``horizontal_irradiance_scores(results)``}."""
+    """The "sunlight" entry of ``scores.json`` in two steps.
+
+    ``direct_sun_scores`` of ``models`` over the atmospheres and modes of ``cases`` now (they need no
+    reference: a sun model that fails, fails before any render), the rest once the suite has results.
+
+    Parameters
+    ----------
+    cases : list of Case
+        The suite's Cases.
+    models : list
+        The sun models.
+
+    Returns
+    -------
+    callable
+        Given the suite's results, returns {"direct_sun": those scores, "horizontal_irradiance":
+        ``horizontal_irradiance_scores(results)``}.
+    """
     direct = direct_sun_scores(models, sunlight_groups(cases))
     return lambda results: {"direct_sun": direct, "horizontal_irradiance": horizontal_irradiance_scores(results)}

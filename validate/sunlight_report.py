@@ -1,5 +1,7 @@
-"""The report's sunlight section: the sun models against the exact direct sun, and the horizontal
-irradiance of the sky Cases (``validate.sunlight``'s scores).
+"""The report's sunlight section: the sun models' direct sun and the sky Cases' horizontal irradiance.
+
+The sun models against the exact direct sun, and the horizontal irradiance of the sky Cases
+(``validate.sunlight``'s scores).
 
 - ``transmittance_plot``: per atmosphere (its rgb-mode groups), the transmittance of the direct sun
   at 550 nm (the G channel) against the sun's elevation, the exact curve and every model's, one
@@ -42,11 +44,25 @@ def _percent(value: float | None) -> str:
 
 
 def _number(value: float | None) -> str:
+    """``value`` to 3 significant digits, "—" for none."""
     return "—" if value is None else f"{value:.3g}"
 
 
 def model_order(direct: dict[str, Any], order: Sequence[str] = ()) -> list[str]:
-    """The scored sun models: those of ``order`` (the report's) first, then the others as scored."""
+    """The scored sun models: those of ``order`` (the report's) first, then the others as scored.
+
+    Parameters
+    ----------
+    direct : dict
+        The ``direct_sun`` scores (``validate.sunlight.direct_sun_scores``).
+    order : sequence of str
+        The report's model order.
+
+    Returns
+    -------
+    list of str
+        The models' names.
+    """
     names = list(direct["summary"])
     return [n for n in order if n in names] + [n for n in names if n not in order]
 
@@ -57,7 +73,22 @@ def _series(values: list, channel: int) -> np.ndarray:
 
 
 def transmittance_plot(direct: dict[str, Any], atmosphere: str, names: Sequence[str]) -> bytes | None:
-    """PNG (module docstring) of ``atmosphere``'s rgb groups; None if it has none."""
+    """PNG (module docstring) of ``atmosphere``'s rgb groups; None if it has none.
+
+    Parameters
+    ----------
+    direct : dict
+        The ``direct_sun`` scores (``validate.sunlight.direct_sun_scores``).
+    atmosphere : str
+        The atmosphere's label.
+    names : sequence of str
+        The sun models shown, in order (``model_order``).
+
+    Returns
+    -------
+    bytes or None
+        PNG.
+    """
     groups = [g for g in direct["groups"] if g["atmosphere"] == atmosphere and g["mode"] == "rgb"]
     if not groups:
         return None
@@ -109,7 +140,20 @@ def _low_sun_cell(summary: dict[str, Any], k: int) -> str:
 
 
 def low_sun_table(direct: dict[str, Any], names: Sequence[str]) -> str:
-    """The table of errors at low sun (module docstring), HTML."""
+    """The table of errors at low sun (module docstring), HTML.
+
+    Parameters
+    ----------
+    direct : dict
+        The ``direct_sun`` scores (``validate.sunlight.direct_sun_scores``).
+    names : sequence of str
+        The sun models shown, in order (``model_order``).
+
+    Returns
+    -------
+    str
+        HTML.
+    """
     low = [k for k, e in enumerate(direct["sun_elevation_deg"]) if e <= LOW_SUN_DEG]
     head = "".join(f"<th>{direct['sun_elevation_deg'][k]:g}°</th>" for k in low)
     rows = []
@@ -141,7 +185,22 @@ def _group_cell(scores: dict[str, Any], hidden: bool, k: int) -> str:
 
 
 def group_table(direct: dict[str, Any], group: dict[str, Any], names: Sequence[str]) -> str:
-    """Every elevation of one group: the exact values and each model's errors per channel (HTML)."""
+    """Every elevation of one group: the exact values and each model's errors per channel (HTML).
+
+    Parameters
+    ----------
+    direct : dict
+        The ``direct_sun`` scores (``validate.sunlight.direct_sun_scores``).
+    group : dict
+        One entry of ``direct["groups"]``.
+    names : sequence of str
+        The sun models shown, in order (``model_order``).
+
+    Returns
+    -------
+    str
+        HTML.
+    """
     channels = ", ".join(group["channels"])
     head = "".join(f"<th>{escape(n)}</th>" for n in names)
     rows = []
@@ -157,7 +216,20 @@ def group_table(direct: dict[str, Any], group: dict[str, Any], names: Sequence[s
 
 
 def irradiance_table(entries: list[dict[str, Any]], names: Sequence[str]) -> str:
-    """The horizontal irradiance per sky Case: the reference's and each model's diffuse error (HTML)."""
+    """The horizontal irradiance per sky Case: the reference's and each model's diffuse error (HTML).
+
+    Parameters
+    ----------
+    entries : list of dict
+        ``validate.sunlight.horizontal_irradiance_scores``.
+    names : sequence of str
+        The sun models shown, in order (``model_order``).
+
+    Returns
+    -------
+    str
+        HTML.
+    """
     if not entries:
         return ""
     names = list(dict.fromkeys([n for n in names if any(n in e["models"] for e in entries)]
@@ -188,7 +260,22 @@ def irradiance_table(entries: list[dict[str, Any]], names: Sequence[str]) -> str
 
 def section(sunlight: dict[str, Any] | None, image: Callable[[bytes, str, str], str],
             order: Sequence[str] = ()) -> str:
-    """The sunlight section (module docstring); "" without scores."""
+    """The sunlight section (module docstring); "" without scores.
+
+    Parameters
+    ----------
+    sunlight : dict or None
+        The suite's sunlight scores (``validate.sunlight.sunlight_scores``).
+    image : callable
+        ``image(png, alt, css_class)``: an ``<img>`` with the PNG embedded.
+    order : sequence of str
+        The report's model order.
+
+    Returns
+    -------
+    str
+        HTML.
+    """
     if sunlight is None:
         return ""
     direct = sunlight["direct_sun"]

@@ -27,7 +27,18 @@ def _row(check: dict[str, Any]) -> str:
 
 
 def section(validation: dict[str, Any] | None) -> str:
-    """The "Validation" section of a ``validation.json`` document (module docstring)."""
+    """The "Validation" section of a ``validation.json`` document (module docstring).
+
+    Parameters
+    ----------
+    validation : dict or None
+        The document (``validate.checks.read_validation``).
+
+    Returns
+    -------
+    str
+        HTML; "" without a document.
+    """
     if not validation:
         return ""
     checks = validation["checks"]

@@ -1,7 +1,7 @@
 """What a sky model is: the interface every analytic or real-time model implements.
 
 A model evaluates the same Case a reference was rendered from, on the same pixels,
-in the same mode and units (DESIGN.md, "Radiometry and units"). What it may read from
+in the same mode and units (the README, "Radiometry"). What it may read from
 the Case is :class:`CaseLike` (``scenes.case.Case`` is one; any object with those
 attributes works). What it must have is :class:`Model` (``name``, ``description``,
 ``capabilities``) and, for each capability, the method of its protocol: :class:`SkyModel`
@@ -58,8 +58,10 @@ class NotCovered(Exception):
 
 @runtime_checkable
 class CaseLike(Protocol):
-    """What a model reads from a Case (``scenes.case.Case``): nothing about the camera, the scene
-    or the renderer, which only the scoring reads."""
+    """What a model reads from a Case (``scenes.case.Case``).
+
+    Nothing about the camera, the scene or the renderer, which only the scoring reads.
+    """
 
     @property
     def atmosphere(self) -> Atmosphere:
@@ -79,8 +81,11 @@ class CaseLike(Protocol):
 
     @property
     def mode(self) -> str:
-        """"rgb" (radiance per unit top-of-atmosphere solar irradiance at 680/550/440 nm, sr⁻¹) or
-        "spectral" (linear Rec.709 of the spectral radiance under the ASTM G173 sun, W m⁻² sr⁻¹)."""
+        """The mode, "rgb" or "spectral".
+
+        "rgb": radiance per unit top-of-atmosphere solar irradiance at 680/550/440 nm (sr⁻¹);
+        "spectral": linear Rec.709 of the spectral radiance under the ASTM G173 sun (W m⁻² sr⁻¹).
+        """
 
     @property
     def wavelengths(self) -> np.ndarray:
@@ -89,11 +94,13 @@ class CaseLike(Protocol):
 
 @runtime_checkable
 class Model(Protocol):
-    """What every model has: a non-empty ``name`` (unique among the models scored together), a
-    ``description`` (one paragraph: the method, its source, what it ignores) and ``capabilities``,
-    a set of names from :data:`CAPABILITIES`, each with its protocol's method. A model that fits
-    itself to a reference also has ``needs_reference = True`` and ``fitted_to(reference, case,
-    directions)`` → the fitted model (``fog.FogFit``)."""
+    """What every model has.
+
+    A non-empty ``name`` (unique among the models scored together), a ``description`` (one paragraph: the
+    method, its source, what it ignores) and ``capabilities``, a set of names from :data:`CAPABILITIES`, each
+    with its protocol's method. A model that fits itself to a reference also has ``needs_reference = True``
+    and ``fitted_to(reference, case, directions)`` → the fitted model (``fog.FogFit``).
+    """
 
     name: str
     description: str
@@ -105,12 +112,31 @@ class SkyModel(Model, Protocol):
     """The :data:`SKY` capability."""
 
     def sky_radiance(self, case: CaseLike, directions: np.ndarray) -> np.ndarray:
-        """Radiance (..., 3) in the Case's mode units seen along ``directions`` (..., 3), unit
-        vectors in the observer frame (+Z zenith). A NaN direction (a pixel that is not sky) gives
-        NaN in its row and nothing else changes; a direction below the horizon gives what the
-        model sees there (e.g. a black ground) or NaN if it defines nothing there. Raises
-        ``NotCovered`` for a Case it does not describe (e.g. the sun below the horizon for a model
-        without twilight, a planet it was not fitted for), never a black or NaN sky instead."""
+        """Radiance in the Case's mode units seen along ``directions``.
+
+        A NaN direction (a pixel that is not sky) gives NaN in its row and nothing else changes; a
+        direction below the horizon gives what the model sees there (e.g. a black ground) or NaN if it
+        defines nothing there.
+
+        Parameters
+        ----------
+        case : CaseLike
+            The Case.
+        directions : numpy.ndarray
+            Unit view vectors in the observer frame (+Z zenith), shape (..., 3).
+
+        Returns
+        -------
+        numpy.ndarray
+            Radiance in the mode's units (sr⁻¹ per unit solar irradiance in rgb mode, W m⁻² sr⁻¹ in
+            spectral mode), shape (..., 3).
+
+        Raises
+        ------
+        NotCovered
+            For a Case the model does not describe (e.g. the sun below the horizon for a model without
+            twilight, a planet it was not fitted for), never a black or NaN sky instead.
+        """
 
 
 @runtime_checkable
@@ -119,14 +145,35 @@ class AerialModel(Model, Protocol):
 
     def aerial_perspective(self, case: CaseLike, directions: np.ndarray,
                            distance: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """(transmittance (..., 3), in-scattered radiance (..., 3) in the mode's units) of a
-        surface at ``distance`` (..., m, ≥ 0 or inf; broadcast to the directions' shape) along
-        ``directions`` (..., 3): the surface's radiance L0 is seen as L0·transmittance + inscatter.
-        In rgb mode the transmittance is the view segment's T at each channel's wavelength; in
-        spectral mode rgb(E_TOA·T)/rgb(E_TOA), the Rec.709 of the ASTM G173 top-of-atmosphere sun
-        through the segment over that of the sun (``aerial_in_mode``; the references'
-        ``transmittance.*`` channels, CONTRACT.md). A NaN direction or distance gives NaN in its
-        row of both. No air: transmittance 1, inscatter 0. ``NotCovered`` as for ``sky_radiance``."""
+        """Transmittance and in-scattered radiance between the observer and a surface.
+
+        The surface's radiance L0 is seen as L0·transmittance + inscatter. In rgb mode the transmittance
+        is the view segment's T at each channel's wavelength; in spectral mode rgb(E_TOA·T)/rgb(E_TOA),
+        the Rec.709 of the ASTM G173 top-of-atmosphere sun through the segment over that of the sun
+        (``aerial_in_mode``; the references' ``transmittance.*`` channels, docs/CONTRACT.md). A NaN
+        direction or distance gives NaN in its row of both. No air: transmittance 1, inscatter 0.
+
+        Parameters
+        ----------
+        case : CaseLike
+            The Case.
+        directions : numpy.ndarray
+            Unit view vectors in the observer frame (+Z zenith), shape (..., 3).
+        distance : array_like
+            Distance to the surface (m), ≥ 0 or inf, broadcast to the directions' shape (...).
+
+        Returns
+        -------
+        transmittance : numpy.ndarray
+            Dimensionless, shape (..., 3).
+        inscatter : numpy.ndarray
+            In-scattered radiance in the mode's units, shape (..., 3).
+
+        Raises
+        ------
+        NotCovered
+            As for ``sky_radiance``.
+        """
 
 
 @runtime_checkable
@@ -134,9 +181,24 @@ class SunModel(Model, Protocol):
     """The :data:`SUN` capability."""
 
     def sun_transmittance(self, case: CaseLike) -> np.ndarray:
-        """(nλ,) transmittance (0..1) of direct sunlight from the top of the atmosphere to the
-        observer at ``case.wavelengths`` (0 where the planet hides the sun, 1 without air).
-        ``NotCovered`` where the model is undefined (e.g. an air-mass fit below the horizon)."""
+        """Transmittance of direct sunlight from the top of the atmosphere to the observer.
+
+        Parameters
+        ----------
+        case : CaseLike
+            The Case.
+
+        Returns
+        -------
+        numpy.ndarray
+            T in [0, 1] at ``case.wavelengths``, shape (nλ,): 0 where the planet hides the sun, 1 without
+            air.
+
+        Raises
+        ------
+        NotCovered
+            Where the model is undefined (e.g. an air-mass fit below the horizon).
+        """
 
 
 #: The protocol of each capability.
@@ -144,9 +206,25 @@ PROTOCOLS = {SKY: SkyModel, AERIAL: AerialModel, SUN: SunModel}
 
 
 def mode_radiance(case: Any, per_unit_irradiance: np.ndarray) -> np.ndarray:
-    """Radiance in the Case's mode units from radiance per unit solar irradiance (sr⁻¹) at
-    ``case.wavelengths`` (last axis): unchanged in rgb mode; in spectral mode multiplied by
-    the ASTM G173 sun and reduced to linear Rec.709 (W m⁻² sr⁻¹, CIE-weighted)."""
+    """Radiance in the Case's mode units from radiance per unit solar irradiance.
+
+    Unchanged in rgb mode; in spectral mode multiplied by the ASTM G173 sun and reduced to linear
+    Rec.709 (CIE-weighted).
+
+    Parameters
+    ----------
+    case : CaseLike
+        The Case: its ``mode`` and ``wavelengths`` (nm).
+    per_unit_irradiance : array_like
+        Radiance per unit top-of-atmosphere solar irradiance (sr⁻¹), shape (..., nλ) at
+        ``case.wavelengths``.
+
+    Returns
+    -------
+    numpy.ndarray
+        Radiance in the mode's units, shape (..., 3): sr⁻¹ per unit solar irradiance (rgb) or
+        W m⁻² sr⁻¹ (spectral).
+    """
     if case.mode == "rgb":
         return per_unit_irradiance
     spectral = per_unit_irradiance * solar_irradiance(case.wavelengths)
@@ -154,11 +232,28 @@ def mode_radiance(case: Any, per_unit_irradiance: np.ndarray) -> np.ndarray:
 
 
 def aerial_in_mode(case: Any, transmittance: np.ndarray, radiance: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """A spectral aerial perspective (transmittance, in-scattered radiance per unit solar
-    irradiance; (..., nλ) at ``case.wavelengths``) in the Case's mode: unchanged in rgb mode; in
-    spectral mode the radiance by ``mode_radiance`` and the transmittance reduced as
-    rgb(E_TOA·T)/rgb(E_TOA), the top-of-atmosphere sun's colour through the segment (module
-    docstring; the references' ``transmittance.*`` convention)."""
+    """A spectral aerial perspective in the Case's mode.
+
+    Unchanged in rgb mode; in spectral mode the radiance by ``mode_radiance`` and the transmittance
+    reduced as rgb(E_TOA·T)/rgb(E_TOA), the top-of-atmosphere sun's colour through the segment (module
+    docstring; the references' ``transmittance.*`` convention).
+
+    Parameters
+    ----------
+    case : CaseLike
+        The Case: its ``mode`` and ``wavelengths`` (nm).
+    transmittance : array_like
+        Transmittance of the segment, dimensionless, shape (..., nλ) at ``case.wavelengths``.
+    radiance : array_like
+        In-scattered radiance per unit solar irradiance (sr⁻¹), shape (..., nλ).
+
+    Returns
+    -------
+    transmittance : numpy.ndarray
+        Dimensionless, shape (..., 3).
+    radiance : numpy.ndarray
+        In-scattered radiance in the mode's units, shape (..., 3).
+    """
     if case.mode == "rgb":
         return transmittance, radiance
     return (mode_radiance(case, transmittance) / mode_radiance(case, np.ones(len(case.wavelengths))),
@@ -166,24 +261,71 @@ def aerial_in_mode(case: Any, transmittance: np.ndarray, radiance: np.ndarray) -
 
 
 class SpectralModel:
-    """Mixin for a model that computes ``spectral(case, directions, distance=None)`` →
-    (transmittance, radiance per unit solar irradiance), (..., nλ) at ``case.wavelengths``: it
-    gives ``sky_radiance`` and ``aerial_perspective`` in the Case's mode (``mode_radiance``,
-    ``aerial_in_mode``)."""
+    """Mixin that gives ``sky_radiance`` and ``aerial_perspective`` from a model's ``spectral``.
+
+    The model computes ``spectral(case, directions, distance=None)`` → (transmittance, radiance per
+    unit solar irradiance), (..., nλ) at ``case.wavelengths``; the mixin reduces them to the Case's
+    mode (``mode_radiance``, ``aerial_in_mode``).
+    """
 
     def sky_radiance(self, case: Any, directions: Any) -> np.ndarray:
-        """Sky radiance (..., 3) in the mode's units."""
+        """Sky radiance (..., 3) in the mode's units.
+
+        Parameters
+        ----------
+        case : CaseLike
+            The Case.
+        directions : array_like
+            Unit view vectors in the observer frame, shape (..., 3).
+
+        Returns
+        -------
+        numpy.ndarray
+            Radiance in the mode's units, shape (..., 3).
+        """
         return mode_radiance(case, self.spectral(case, directions)[1])
 
     def aerial_perspective(self, case: Any, directions: Any, distance: Any) -> tuple[np.ndarray, np.ndarray]:
-        """(transmittance (..., 3), in-scattered radiance (..., 3) in the mode's units) of a surface at
-        ``distance`` (m) along ``directions``: surface·transmittance + inscatter."""
+        """Transmittance and in-scattered radiance to a surface (``AerialModel.aerial_perspective``).
+
+        Parameters
+        ----------
+        case : CaseLike
+            The Case.
+        directions : array_like
+            Unit view vectors in the observer frame, shape (..., 3).
+        distance : array_like
+            Distance to the surface (m), ≥ 0 or inf, broadcast to (...).
+
+        Returns
+        -------
+        transmittance : numpy.ndarray
+            Dimensionless, shape (..., 3).
+        inscatter : numpy.ndarray
+            In-scattered radiance in the mode's units, shape (..., 3): surface·transmittance + inscatter.
+        """
         transmittance, radiance = self.spectral(case, directions, distance)
         return aerial_in_mode(case, transmittance, radiance)
 
 
 def unit_directions(directions: Any) -> np.ndarray:
-    """``directions`` (..., 3) as float64 unit vectors (normalised); NaN rows stay NaN."""
+    """``directions`` (..., 3) as float64 unit vectors (normalised); NaN rows stay NaN.
+
+    Parameters
+    ----------
+    directions : array_like
+        View vectors, shape (..., 3).
+
+    Returns
+    -------
+    numpy.ndarray
+        Unit vectors, float64, shape (..., 3).
+
+    Raises
+    ------
+    InputError
+        If ``directions`` is not an array of numbers of shape (..., 3).
+    """
     try:
         v = np.asarray(directions, dtype=np.float64)
     except (TypeError, ValueError):
@@ -195,12 +337,38 @@ def unit_directions(directions: Any) -> np.ndarray:
 
 
 def valid_directions(directions: np.ndarray) -> np.ndarray:
-    """Mask (...) of the directions that are finite (unit vectors from ``unit_directions``)."""
+    """Mask (...) of the directions that are finite (unit vectors from ``unit_directions``).
+
+    Parameters
+    ----------
+    directions : numpy.ndarray
+        Unit vectors, shape (..., 3).
+
+    Returns
+    -------
+    numpy.ndarray of bool
+        Shape (...).
+    """
     return np.all(np.isfinite(directions), axis=-1)
 
 
 def require(model: str, condition: bool, reason: str) -> None:
-    """Raise NotCovered(model, reason) unless ``condition``."""
+    """Raise NotCovered(model, reason) unless ``condition``.
+
+    Parameters
+    ----------
+    model : str
+        The model's name.
+    condition : bool
+        Whether the model covers the Case.
+    reason : str
+        Why not, for the message.
+
+    Raises
+    ------
+    NotCovered
+        Unless ``condition``.
+    """
     if not condition:
         raise NotCovered(model, reason)
 
@@ -208,8 +376,26 @@ def require(model: str, condition: bool, reason: str) -> None:
 # --- checks of a model and of what it returns (module docstring) ------------------------------
 
 def check_model(model: Any, source: str) -> Any:
-    """``model`` if it is a model (module docstring), else InputError naming ``source`` (the name or
-    ``package.module:attribute`` it was given by) and what it lacks."""
+    """``model`` itself if it is a model (module docstring).
+
+    Parameters
+    ----------
+    model : object
+        The candidate model.
+    source : str
+        The name or ``package.module:attribute`` it was given by, for the error message.
+
+    Returns
+    -------
+    object
+        ``model``, unchanged.
+
+    Raises
+    ------
+    InputError
+        Naming ``source`` and what the object lacks (a name, a description, a valid capability, a
+        capability's method).
+    """
     if isinstance(model, type):
         raise InputError("model", source, f"is the class {model.__name__}, not a model: name an instance of it")
     missing = [a for a in ("name", "description", "capabilities") if not hasattr(model, a)]
@@ -242,24 +428,71 @@ def check_model(model: Any, source: str) -> Any:
 
 
 def lacking(model: Any, capability: str) -> str | None:
-    """The reason a model without ``capability`` does not cover a Case that needs it (None if it has it)."""
+    """The reason a model without ``capability`` does not cover a Case that needs it (None if it has it).
+
+    Parameters
+    ----------
+    model : object
+        The model.
+    capability : str
+        One of :data:`CAPABILITIES`.
+
+    Returns
+    -------
+    str or None
+        The reason, or None if the model has the capability.
+    """
     if capability in model.capabilities:
         return None
     return f"{LACKING[capability]} (capabilities: {', '.join(sorted(model.capabilities))})"
 
 
 def model_name(model: Any) -> str:
-    """The model's name for a message (its repr if it has none)."""
+    """The model's name for a message (its repr if it has none).
+
+    Parameters
+    ----------
+    model : object
+        The model.
+
+    Returns
+    -------
+    str
+        Its ``name``, or its repr.
+    """
     name = getattr(model, "name", None)
     return name if isinstance(name, str) and name else repr(model)
 
 
 @contextmanager
 def model_call(model: Any, case_id: str, method: str) -> Iterator[None]:
-    """Run a call of ``model.method`` on Case ``case_id``: ``NotCovered``, ``ModelError`` and an
-    interruption (Ctrl-C) pass through; an ``InputError`` (a model refusing the Case's input, e.g.
-    a fit without pixels) stays one, with the model and Case named in front of its field; any other
-    exception becomes a ``ModelError`` ("sky_radiance raised ValueError: ...")."""
+    """Run a call of ``model.method`` on Case ``case_id``.
+
+    ``NotCovered``, ``ModelError`` and an interruption (Ctrl-C) pass through; an ``InputError`` (a model
+    refusing the Case's input, e.g. a fit without pixels) stays one, with the model and Case named in front of
+    its field; any other exception becomes a ``ModelError`` ("sky_radiance raised ValueError: ...").
+
+    Parameters
+    ----------
+    model : object
+        The model.
+    case_id : str
+        The Case's id, for the message.
+    method : str
+        The method called, for the message.
+
+    Yields
+    ------
+    None
+        The call runs inside the context.
+
+    Raises
+    ------
+    ModelError
+        For any exception but ``NotCovered``, ``ModelError``, ``InputError`` and an interruption.
+    InputError
+        The model's own, with the model and Case named in front of its field.
+    """
     try:
         yield
     except (NotCovered, ModelError):
@@ -275,8 +508,22 @@ def model_call(model: Any, case_id: str, method: str) -> Iterator[None]:
 
 
 def negative_radiance(values: np.ndarray, mode: str) -> np.ndarray:
-    """Mask (...) of the radiances (..., 3) that no spectrum gives in ``mode``: in rgb a negative
-    channel; in spectral a CIE X, Y or Z below −NEGATIVE_TOLERANCE × (|R| + |G| + |B|)."""
+    """Mask (...) of the radiances (..., 3) that no spectrum gives in ``mode``.
+
+    In rgb a negative channel; in spectral a CIE X, Y or Z below −NEGATIVE_TOLERANCE × (|R| + |G| + |B|).
+
+    Parameters
+    ----------
+    values : numpy.ndarray
+        Radiances in the mode's units, shape (..., 3).
+    mode : str
+        "rgb" or "spectral".
+
+    Returns
+    -------
+    numpy.ndarray of bool
+        Shape (...).
+    """
     values = np.asarray(values, dtype=float)
     if mode == "rgb":
         return np.any(values < 0.0, axis=-1)
@@ -294,11 +541,37 @@ def rec709_to_xyz_matrix() -> np.ndarray:
 
 def checked_output(model: Any, case_id: str, method: str, values: Any, shape: tuple[int, ...],
                    negative: str | None = "rgb") -> np.ndarray:
-    """``values`` that ``model.method`` returned on Case ``case_id``, as float64 of ``shape``, or
-    ModelError: not an array of numbers, another shape, not finite, or negative by the rule
-    ``negative`` (a radiance's is its Case's mode): "rgb" (any value < 0), "spectral"
-    (``negative_radiance`` in spectral mode, ``shape`` (N, 3)) or None (any sign, e.g. a
-    spectral-mode transmittance, whose Rec.709 may be negative)."""
+    """``values`` that ``model.method`` returned on Case ``case_id``, as float64 of ``shape``, or ModelError.
+
+    Not an array of numbers, another shape, not finite, or negative by the rule ``negative`` (a radiance's is
+    its Case's mode): "rgb" (any value < 0), "spectral" (``negative_radiance`` in spectral mode, ``shape`` (N,
+    3)) or None (any sign, e.g. a spectral-mode transmittance, whose Rec.709 may be negative).
+
+    Parameters
+    ----------
+    model : object
+        The model, for the message.
+    case_id : str
+        The Case's id, for the message.
+    method : str
+        The method that returned ``values``, for the message.
+    values : object
+        What it returned.
+    shape : tuple of int
+        The expected shape.
+    negative : str or None
+        The rule for negative values: "rgb", "spectral" or None.
+
+    Returns
+    -------
+    numpy.ndarray
+        ``values`` as float64, of ``shape``.
+
+    Raises
+    ------
+    ModelError
+        If ``values`` breaks a rule.
+    """
     try:
         array = np.array(values, dtype=np.float64)
     except (TypeError, ValueError):

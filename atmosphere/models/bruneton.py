@@ -31,45 +31,18 @@ The sun's disc (``sun_angular_radius``, the demo's 0.004675 rad) is 0 by default
 references have a point sun. The implementation's default settings are kept: 4 scattering
 orders, μs tabulated down to a sun zenith angle of 120° (the demo's value at full precision).
 
-Measured accuracy (default sizes, earth-bruneton, rgb; ``tests/atmosphere/models/test_bruneton.py``):
-- transmittance table against ``optical_depth``: |ΔT| ≤ 3e-3 along random rays (the worst just
-  above the ozone layer's 40 km kink, near the horizontal), ≤ 6.4e-4 within 2° above the
-  horizon; sun transmittance of the Case ≤ 2.5e-4; aerial transmittance (a ratio of two
-  lookups) ≤ 1e-3 from 3° of elevation up, ≤ 9e-3 near and below the horizon, except within
-  the horizon hack's band (0.18° from 2 m), where it is that of a ray raised above the horizon;
-- one scattering order against the exact single scattering of ``nishita``: from 2 m with the
-  sun at 30° and 5°, ≤ 4.3 % (median 0.2–0.6 %), most of it the implementation's 50-interval
-  trapezoid (the Mie peak near the sun, blue near the horizon: a direct 50-interval sum makes
-  the same error, 2000 intervals leave ≤ 1.3 % near the horizon); from 10 km ≤ 0.35 %; the limb
-  from 100 km ≤ 0.15 %; twilight (sun at −2°) ≤ 11 % (median 1.6 %), the μs parameterisation's;
-- the orders: each adds light, the second 5–28 % of the total (the most in blue), the fourth
-  0.05–4 %, successive additions shrinking by ≤ 0.4 (sun at 30° and 5°); with 4 orders the
-  zenith is 1.17/1.24/1.39 (R/G/B) times the single-scattering one with the sun at 60°,
-  1.16/1.28/1.57 at 10°;
-- the second order against an independent one (∫ T·J_2 with J_2 = Σ βsc ∫ Φ·L1 dω from the exact
-  single scattering of ``nishita``, fine quadrature; it matches the path tracer's order-2 AOV toward
-  the zenith to 0.2 %): at the ground's zenith, sun 25.5°, −8/−4/−1 % (R/G/B) on earth-bruneton
-  (the 16 × 32 incident grid is fixed to the local zenith, so its θ nodes straddle the bright band
-  of single-scattered light along the horizon: J_2 is 20 % low at 5 km and 47 % high at 36 km in
-  red, where the air is thinnest and the band sharpest) and +26/+22/+16 % in earth-preetham haze at
-  T = 5 (aerosol scale height 1.2 km): the same grid makes J_2 6–8 % too large (the Mie peak) and
-  the implementation's 50-interval trapezoid along the ray, steps of at least one scale height,
-  another 9–17 %, compounding from order to order. Both are the implementation's own sums
-  (``tests/atmosphere/models/test_bruneton.py`` checks each against it and pins the haze split),
-  so the model's error in thick haze is the method's, as published.
-
-Cost: the default tables take 5.6 s to build for the rgb mode on 2 cores, 15 s for the spectral
-mode (``bruneton_tables``); a 256 × 128 sky or aerial-perspective image
-then takes 0.02 s (rgb) or 0.14 s (spectral).
+Measured accuracy and cost (against ``optical_depth`` and ``nishita``, per order, in thick haze, in
+spectral mode; table build and frame times): ``benchmarks/README.md``, "Model tables: build times and
+accuracy". Where the model is off in thick haze, the error is the implementation's own sums (the
+16 × 32 incident grid fixed to the local zenith, the 50-interval trapezoid along the ray), as
+published: ``tests/atmosphere/models/test_bruneton.py`` checks each against it.
 
 Spectral mode: the tables are computed at the centres of the implementation's 15 bands over
 360–830 nm (``model.cc``, which sums them into luminance with the CIE functions at the band
 centres), evaluated per wavelength; each of the Case's bands takes the value of the band it
-falls in, and ``mode_radiance`` reduces them as for every model. Measured on the exact single
-scattering of ``nishita`` (15 bands against the Case's 94): luminance within 1.4 %, Rec.709
-channels within 0.8 % with the sun at 30°, 4 % at 3°, 8.5 % at −2° (linear interpolation in λ
-instead: luminance 3 %, channels 21 %). The aerial transmittance is reduced as in ``nishita``,
-rgb(E_TOA·T)/rgb(E_TOA) (``base.aerial_in_mode``).
+falls in, and ``mode_radiance`` reduces them as for every model (closer to the 94-band radiance
+than a linear interpolation in λ between the band centres). The aerial transmittance is reduced
+as in ``nishita``, rgb(E_TOA·T)/rgb(E_TOA) (``base.aerial_in_mode``).
 
 NaN directions give NaN. Precomputed tables are cached on disk (``tables.cached_tables``) and
 in memory.
@@ -86,6 +59,7 @@ from skyref.atmosphere.models import bruneton_tables as bt
 from skyref.atmosphere.models.base import AERIAL, SKY, SUN, SpectralModel, unit_directions, valid_directions
 from skyref.atmosphere.models.common import checked_distances
 from skyref.atmosphere.models.tables import cached_tables, table_key
+from skyref.atmosphere.arrays import NUMPY
 from skyref.atmosphere.planet import air_segment
 from skyref.atmosphere.spectrum import VISIBLE_RANGE_NM
 from skyref.errors import InputError
@@ -100,7 +74,7 @@ _MIE_FADE = 0.01            # ... and its smoothstep(0, 0.01, μs) on single Mie
 
 
 @dataclass(frozen=True, eq=False)
-class Tables:
+class BrunetonTables:
     """The precomputed tables of one atmosphere, one texture per wavelength (``bruneton_tables.precompute``)."""
 
     parameters: bt.Parameters
@@ -112,8 +86,23 @@ class Tables:
 
 # --- the shaders' functions, on (r, μ, μs, ν); results (nλ, ...) --------------------------------
 
-def combined_scattering(tables: Tables, r, mu, mu_s, nu, ground) -> tuple[np.ndarray, np.ndarray]:
-    """(S, S_Mie) (nλ, ...): the two scattering tables at one set of coordinates (``GetCombinedScattering``)."""
+def combined_scattering(tables: BrunetonTables, r, mu, mu_s, nu, ground) -> tuple[np.ndarray, np.ndarray]:
+    """(S, S_Mie) (nλ, ...): the two scattering tables at one set of coordinates (``GetCombinedScattering``).
+
+    Parameters
+    ----------
+    tables : BrunetonTables
+        The precomputed tables.
+    r, mu, mu_s, nu : array_like
+        Radius (m) and the cosines μ, μs and ν (``bruneton_tables.scattering_coordinates``).
+    ground : array_like of bool
+        Whether the ray hits the ground.
+
+    Returns
+    -------
+    scattering, single_mie : numpy.ndarray
+        sr⁻¹ per unit solar irradiance before the phase functions, shape (nλ, ...).
+    """
     p = tables.parameters
     axes = bt.scattering_coordinates(p, r, mu, mu_s, nu, ground)
     return bt.scattering_at(p, tables.scattering, axes), bt.scattering_at(p, tables.single_mie, axes)
@@ -124,20 +113,65 @@ def _phased(p: bt.Parameters, scattering: np.ndarray, mie: np.ndarray, nu: np.nd
     return scattering * np.asarray(p.rayleigh_phase(nu)) + mie * np.asarray(p.mie_phase(nu))
 
 
-def sky(tables: Tables, r, mu, mu_s, nu) -> tuple[np.ndarray, np.ndarray]:
-    """(radiance sr⁻¹, transmittance) (nλ, ...) of the sky seen from radius r ≤ R_t along μ,
-    sun at μs and ν (``GetSkyRadiance``, after its move into the atmosphere); the transmittance
-    of a ray that hits the ground is 0."""
+def sky(tables: BrunetonTables, r, mu, mu_s, nu) -> tuple[np.ndarray, np.ndarray]:
+    """Radiance and transmittance of the sky seen from radius r along μ (``GetSkyRadiance``).
+
+    As the shader after its move into the atmosphere; the transmittance of a ray that hits the ground
+    is 0.
+
+    Parameters
+    ----------
+    tables : BrunetonTables
+        The precomputed tables.
+    r : array_like
+        Radius of the start point from the planet's centre (m), ≤ R_t.
+    mu : array_like
+        Cosine of the view ray's zenith angle at r.
+    mu_s : array_like
+        Cosine of the sun's zenith angle at r.
+    nu : array_like
+        Cosine of the angle between the view ray and the sun.
+
+    Returns
+    -------
+    radiance : numpy.ndarray
+        sr⁻¹ per unit solar irradiance, shape (nλ, ...) (the arguments broadcast).
+    transmittance : numpy.ndarray
+        To the top of the atmosphere, dimensionless, shape (nλ, ...).
+    """
     p = tables.parameters
     ground = bt.intersects_ground(p, r, mu)
     transmittance = np.where(ground, 0.0, bt.transmittance_to_top(p, tables.transmittance, r, mu))
     return _phased(p, *combined_scattering(tables, r, mu, mu_s, nu, ground), nu), transmittance
 
 
-def sky_to_point(tables: Tables, r, mu, mu_s, nu, d) -> tuple[np.ndarray, np.ndarray]:
-    """(in-scattered radiance sr⁻¹, transmittance) (nλ, ...) between radius r ≤ R_t and the point
-    at distance d (m) along μ (``GetSkyRadianceToPoint`` without light shafts, with its horizon
-    and Mie hacks)."""
+def sky_to_point(tables: BrunetonTables, r, mu, mu_s, nu, d) -> tuple[np.ndarray, np.ndarray]:
+    """In-scattered radiance and transmittance between radius r and the point at distance d along μ.
+
+    ``GetSkyRadianceToPoint`` without light shafts, with its horizon and Mie hacks (module docstring).
+
+    Parameters
+    ----------
+    tables : BrunetonTables
+        The precomputed tables.
+    r : array_like
+        Radius of the start point from the planet's centre (m), ≤ R_t.
+    mu : array_like
+        Cosine of the view ray's zenith angle at r.
+    mu_s : array_like
+        Cosine of the sun's zenith angle at r.
+    nu : array_like
+        Cosine of the angle between the view ray and the sun.
+    d : array_like
+        Distance to the point along the ray (m), ≥ 0.
+
+    Returns
+    -------
+    radiance : numpy.ndarray
+        In-scattered radiance, sr⁻¹ per unit solar irradiance, shape (nλ, ...).
+    transmittance : numpy.ndarray
+        Dimensionless, shape (nλ, ...).
+    """
     p = tables.parameters
     ground = bt.intersects_ground(p, r, mu)
     mu = np.where(ground, mu, np.maximum(mu, bt.horizon_cosine(p, r) + _HORIZON_OFFSET))
@@ -151,20 +185,52 @@ def sky_to_point(tables: Tables, r, mu, mu_s, nu, d) -> tuple[np.ndarray, np.nda
     return _phased(p, scattering, mie, nu), transmittance
 
 
-def sun_and_sky_irradiance(tables: Tables, r, mu_s, normal_up, normal_sun) -> tuple[np.ndarray, np.ndarray]:
-    """(sun, sky) irradiance (nλ, ...) per unit solar irradiance on a surface at radius r with the sun
-    at μs, its normal at cos ``normal_up`` to the zenith and ``normal_sun`` to the sun
-    (``GetSunAndSkyIrradiance``: the sky's irradiance table is for a horizontal surface and is
-    scaled by (1 + n·up)/2)."""
+def sun_and_sky_irradiance(tables: BrunetonTables, r, mu_s, normal_up, normal_sun) -> tuple[np.ndarray, np.ndarray]:
+    """Sun and sky irradiance on a surface at radius r (``GetSunAndSkyIrradiance``).
+
+    The sky's irradiance table is for a horizontal surface and is scaled by (1 + n·up)/2.
+
+    Parameters
+    ----------
+    tables : BrunetonTables
+        The precomputed tables.
+    r : array_like
+        Radius of the surface point from the planet's centre (m).
+    mu_s : array_like
+        Cosine of the sun's zenith angle there.
+    normal_up : array_like
+        Cosine between the surface normal and the zenith.
+    normal_sun : array_like
+        Cosine between the surface normal and the sun.
+
+    Returns
+    -------
+    sun : numpy.ndarray
+        Direct sun irradiance per unit solar irradiance, dimensionless, shape (nλ, ...).
+    sky : numpy.ndarray
+        Sky irradiance per unit solar irradiance, dimensionless, shape (nλ, ...).
+    """
     p = tables.parameters
     sky_irradiance = bt.irradiance_lookup(p, tables.irradiance, r, mu_s) * (1 + np.asarray(normal_up)) / 2
     sun = bt.transmittance_to_sun(p, tables.transmittance, r, mu_s) * np.maximum(normal_sun, 0.0)
     return sun, sky_irradiance
 
 
-def ground_radiance(tables: Tables, mu_s) -> np.ndarray:
-    """Radiance (nλ, ...) sr⁻¹ of the Lambertian ground, albedo/π·(sun + sky irradiance), with the sun
-    at μs (``demo.glsl``)."""
+def ground_radiance(tables: BrunetonTables, mu_s) -> np.ndarray:
+    """Radiance of the Lambertian ground, albedo/π·(sun + sky irradiance) (``demo.glsl``).
+
+    Parameters
+    ----------
+    tables : BrunetonTables
+        The precomputed tables.
+    mu_s : array_like
+        Cosine of the sun's zenith angle at the ground point.
+
+    Returns
+    -------
+    numpy.ndarray
+        sr⁻¹ per unit solar irradiance, shape (nλ, ...).
+    """
     p = tables.parameters
     sun, sky_irradiance = sun_and_sky_irradiance(tables, p.bottom_radius, mu_s, 1.0, mu_s)
     return p.ground_albedo / np.pi * (sun + sky_irradiance)
@@ -174,9 +240,11 @@ def ground_radiance(tables: Tables, mu_s) -> np.ndarray:
 
 @dataclass(frozen=True)
 class _ViewRays:
-    """View rays from the Case's observer that enter the atmosphere, moved to where they do:
-    radius r, cosines μ and μs there, ν; ``enter`` and ``leave`` (m from the observer, the exit
-    at the ground or the top)."""
+    """View rays from the Case's observer that enter the atmosphere, moved to where they do.
+
+    Radius r, cosines μ and μs there, ν; ``enter`` and ``leave`` (m from the observer, the exit at the ground
+    or the top).
+    """
 
     r: np.ndarray
     mu: np.ndarray
@@ -187,13 +255,16 @@ class _ViewRays:
 
 
 def _observer_rays(p: bt.Parameters, case: Any, directions: np.ndarray) -> tuple[_ViewRays, np.ndarray]:
-    """(``_ViewRays``, enters (n,)) for unit ``directions`` (n, 3): a ray from space that misses the
-    atmosphere does not enter (``GetSkyRadiance``'s move to the top, with ``planet``'s crossings)."""
+    """(``_ViewRays``, enters (n,)) for unit ``directions`` (n, 3).
+
+    A ray from space that misses the atmosphere does not enter (``GetSkyRadiance``'s move to the top, with
+    ``planet``'s crossings).
+    """
     h0 = float(case.observer_altitude)
     r0 = p.bottom_radius + h0
     sun = np.asarray(case.sun_direction, dtype=float)
     mu0 = np.clip(directions[:, 2], -1.0, 1.0)
-    enter, leave = air_segment(np.full(mu0.shape, h0), mu0, p.bottom_radius, p.top_radius - p.bottom_radius)
+    enter, leave = air_segment(NUMPY, np.full(mu0.shape, h0), mu0, p.bottom_radius, p.top_radius - p.bottom_radius)
     enters = np.isfinite(enter)
     mu0, enter, leave = mu0[enters], enter[enters], leave[enters]
     nu = np.clip(directions[enters] @ sun, -1.0, 1.0)
@@ -202,9 +273,12 @@ def _observer_rays(p: bt.Parameters, case: Any, directions: np.ndarray) -> tuple
                  enter, leave), enters
 
 
-def _sky_along(tables: Tables, rays: _ViewRays) -> tuple[np.ndarray, np.ndarray]:
-    """(radiance sr⁻¹, transmittance) (nλ, n) along ``rays``: the sky (``sky``) and, for rays that hit
-    the ground, the lit ground seen through the aerial perspective to it (``demo.glsl``)."""
+def _sky_along(tables: BrunetonTables, rays: _ViewRays) -> tuple[np.ndarray, np.ndarray]:
+    """(radiance sr⁻¹, transmittance) (nλ, n) along ``rays``.
+
+    The sky (``sky``) and, for rays that hit the ground, the lit ground seen through the aerial perspective to
+    it (``demo.glsl``).
+    """
     p = tables.parameters
     radiance, transmittance = sky(tables, rays.r, rays.mu, rays.mu_s, rays.nu)
     ground = bt.intersects_ground(p, rays.r, rays.mu)
@@ -216,24 +290,28 @@ def _sky_along(tables: Tables, rays: _ViewRays) -> tuple[np.ndarray, np.ndarray]
     return radiance, transmittance
 
 
-def _aerial_along(tables: Tables, rays: _ViewRays, distance: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """(in-scattered radiance sr⁻¹, transmittance) (nλ, n) up to ``distance`` (m from the observer)
-    along ``rays``, the distance clamped to the part of the ray inside the atmosphere."""
+def _aerial_along(tables: BrunetonTables, rays: _ViewRays, distance: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(in-scattered radiance sr⁻¹, transmittance) (nλ, n) up to ``distance`` (m) along ``rays``.
+
+    The distance, from the observer, is clamped to the part of the ray inside the atmosphere.
+    """
     d = np.maximum(np.minimum(distance, rays.leave) - rays.enter, 0.0)
     return sky_to_point(tables, rays.r, rays.mu, rays.mu_s, rays.nu, d)
 
 
 # --- the model ----------------------------------------------------------------------------------
 
-_MEMORY: "OrderedDict[str, Tables]" = OrderedDict()
+_MEMORY: "OrderedDict[str, BrunetonTables]" = OrderedDict()
 
 
 @dataclass(frozen=True)
 class Bruneton2017(SpectralModel):
-    """Bruneton 2017 (module docstring): ``scattering_orders`` orders (≥ 1), table ``sizes``,
-    ``spectral_wavelengths`` precomputed band centres over 360–830 nm in spectral mode,
-    ``max_sun_zenith_angle`` (rad) the lowest sun tabulated, ``sun_angular_radius`` (rad) of
-    the sun's disc (0: a point sun, as the references)."""
+    """Bruneton 2017 (module docstring).
+
+    ``scattering_orders`` orders (≥ 1), table ``sizes``, ``spectral_wavelengths`` precomputed band centres
+    over 360–830 nm in spectral mode, ``max_sun_zenith_angle`` (rad) the lowest sun tabulated,
+    ``sun_angular_radius`` (rad) of the sun's disc (0: a point sun, as the references).
+    """
 
     scattering_orders: int = 4
     sizes: bt.Sizes = field(default_factory=bt.Sizes)
@@ -253,6 +331,7 @@ class Bruneton2017(SpectralModel):
     capabilities = frozenset({SKY, AERIAL, SUN})
 
     def __post_init__(self):
+        """Check the settings: an ``InputError`` names the first one out of range."""
         if not (isinstance(self.scattering_orders, int) and self.scattering_orders >= 1):
             raise InputError("scattering_orders", self.scattering_orders, "must be an integer >= 1")
         if not (isinstance(self.spectral_wavelengths, int) and self.spectral_wavelengths >= 2):
@@ -268,15 +347,43 @@ class Bruneton2017(SpectralModel):
             raise InputError("sun_angular_radius", self.sun_angular_radius, "must lie in [0, 0.1) rad")
 
     def wavelengths(self, case: Any) -> np.ndarray:
-        """The wavelengths (nm) the tables are computed at: the Case's in rgb mode, else the band
-        centres 360 + (i + ½)·470/n nm (``model.cc``)."""
+        """The wavelengths (nm) the tables are computed at.
+
+        The Case's in rgb mode, else the band centres 360 + (i + ½)·470/n nm (``model.cc``).
+
+        Parameters
+        ----------
+        case : CaseLike
+            The Case: its mode and wavelengths.
+
+        Returns
+        -------
+        numpy.ndarray
+            Wavelengths (nm), shape (nλ_model,).
+        """
         if case.mode == "rgb":
             return np.asarray(case.wavelengths, dtype=float)
         low, high = VISIBLE_RANGE_NM
         return low + (np.arange(self.spectral_wavelengths) + 0.5) * (high - low) / self.spectral_wavelengths
 
-    def tables(self, case: Any) -> Tables:
-        """The precomputed tables for the Case's atmosphere and mode (memory, then disk cache, then built)."""
+    def tables(self, case: Any) -> BrunetonTables:
+        """The precomputed tables for the Case's atmosphere and mode (memory, then disk cache, then built).
+
+        Parameters
+        ----------
+        case : CaseLike
+            The Case: its atmosphere and mode.
+
+        Returns
+        -------
+        BrunetonTables
+            The tables, at ``wavelengths(case)``.
+
+        Raises
+        ------
+        NotCovered
+            If a scattering group of the atmosphere has more than one phase function.
+        """
         wavelengths = self.wavelengths(case)
         p = bt.parameters(case.atmosphere, wavelengths, self.sizes, self.max_sun_zenith_angle,
                           self.sun_angular_radius)
@@ -286,15 +393,18 @@ class Bruneton2017(SpectralModel):
         key = table_key(NAME, case.atmosphere, settings)
         if key not in _MEMORY:
             arrays = cached_tables(NAME, case.atmosphere, settings, lambda: bt.precompute(p, self.scattering_orders))
-            _MEMORY[key] = Tables(p, **arrays)
+            _MEMORY[key] = BrunetonTables(p, **arrays)
             while len(_MEMORY) > _MEMORY_TABLES:
                 _MEMORY.popitem(last=False)
         _MEMORY.move_to_end(key)
         return _MEMORY[key]
 
     def _per_case_wavelength(self, case: Any, values: np.ndarray) -> np.ndarray:
-        """(nλ_model, ...) → (..., nλ_case): in spectral mode each of the Case's bands takes the value
-        of the precomputed band it falls in (the implementation's band sum, on the Case's grid)."""
+        """(nλ_model, ...) → (..., nλ_case).
+
+        In spectral mode each of the Case's bands takes the value of the precomputed band it falls in (the
+        implementation's band sum, on the Case's grid).
+        """
         values = np.moveaxis(np.asarray(values, dtype=float), 0, -1)
         if case.mode == "rgb":
             return values
@@ -303,9 +413,34 @@ class Bruneton2017(SpectralModel):
         return values[..., np.clip(band.astype(int), 0, self.spectral_wavelengths - 1)]
 
     def spectral(self, case: Any, directions: Any, distance: Any = None) -> tuple[np.ndarray, np.ndarray]:
-        """(transmittance, radiance sr⁻¹ per unit solar irradiance) (..., nλ) at case.wavelengths
-        along ``directions`` (..., 3): the sky (with the lit ground below the horizon) when
-        ``distance`` is None, else the aerial perspective of a surface at ``distance`` (m)."""
+        """Transmittance and radiance along ``directions``, per wavelength of the Case.
+
+        The sky (with the lit ground below the horizon) when ``distance`` is None, else the aerial
+        perspective of a surface at ``distance``. NaN directions or distances give NaN.
+
+        Parameters
+        ----------
+        case : CaseLike
+            The Case.
+        directions : array_like
+            Unit view vectors in the observer frame, shape (..., 3).
+        distance : array_like or None
+            Distance to the surface (m), ≥ 0 or inf, broadcast to (...); None for the sky.
+
+        Returns
+        -------
+        transmittance : numpy.ndarray
+            Dimensionless, shape (..., nλ) at ``case.wavelengths``.
+        radiance : numpy.ndarray
+            sr⁻¹ per unit solar irradiance, shape (..., nλ).
+
+        Raises
+        ------
+        InputError
+            If ``distance`` is negative or does not broadcast.
+        NotCovered
+            If a scattering group of the atmosphere has more than one phase function.
+        """
         v = unit_directions(directions)
         shape = v.shape[:-1]
         limit = None if distance is None else checked_distances(distance, shape)
@@ -324,8 +459,20 @@ class Bruneton2017(SpectralModel):
         return out[0], out[1]
 
     def sun_transmittance(self, case: Any) -> np.ndarray:
-        """(nλ,) transmittance of direct sunlight to the observer at case.wavelengths (``GetTransmittanceToSun``
-        at the observer, or where the ray toward the sun enters the atmosphere)."""
+        """Transmittance of direct sunlight to the observer (``GetTransmittanceToSun``).
+
+        At the observer, or for an observer in space where the ray toward the sun enters the atmosphere.
+
+        Parameters
+        ----------
+        case : CaseLike
+            The Case.
+
+        Returns
+        -------
+        numpy.ndarray
+            Dimensionless in [0, 1] at ``case.wavelengths``, shape (nλ,).
+        """
         tables = self.tables(case)
         p = tables.parameters
         rays, enters = _observer_rays(p, case, np.asarray(case.sun_direction, dtype=float)[None, :])
@@ -334,8 +481,22 @@ class Bruneton2017(SpectralModel):
         return self._per_case_wavelength(case, bt.transmittance_to_sun(p, tables.transmittance, rays.r, rays.mu))[0]
 
     def irradiance(self, case: Any) -> tuple[np.ndarray, np.ndarray]:
-        """(direct sun, sky) irradiance (nλ,) on a horizontal surface at the observer (inside the
-        atmosphere) per unit solar irradiance at case.wavelengths (``GetSunAndSkyIrradiance``)."""
+        """Direct sun and sky irradiance on a horizontal surface at the observer (``GetSunAndSkyIrradiance``).
+
+        The observer is taken inside the atmosphere (its radius clamped to the top).
+
+        Parameters
+        ----------
+        case : CaseLike
+            The Case.
+
+        Returns
+        -------
+        sun : numpy.ndarray
+            Per unit solar irradiance, dimensionless, shape (nλ,) at ``case.wavelengths``.
+        sky : numpy.ndarray
+            Per unit solar irradiance, dimensionless, shape (nλ,).
+        """
         tables = self.tables(case)
         p = tables.parameters
         r = np.array([min(p.bottom_radius + case.observer_altitude, p.top_radius)])
@@ -346,5 +507,5 @@ class Bruneton2017(SpectralModel):
 
 MODEL = Bruneton2017()
 
-__all__ = ["Bruneton2017", "MODEL", "NAME", "Tables", "combined_scattering", "ground_radiance", "sky",
+__all__ = ["Bruneton2017", "BrunetonTables", "MODEL", "NAME", "combined_scattering", "ground_radiance", "sky",
            "sky_to_point", "sun_and_sky_irradiance"]

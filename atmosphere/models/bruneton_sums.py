@@ -15,9 +15,9 @@ the lookups and the sum over the samples, for every wavelength at once:
   profile p at the sample).
 
 Float32 throughout, accumulated per texel in the order of the samples (the loops run over the
-samples outside the texels, so that each sample's row stays in cache); equal to the sparse-matrix
-form they replaced to float32 rounding (``tests/atmosphere/models/test_bruneton.py`` checks the
-tables against the implementation's sums). They release the GIL (``nogil``), so the radii run on a
+samples outside the texels, so that each sample's row stays in cache); equal to a sparse-matrix
+product of the same weights to float32 rounding (``tests/atmosphere/models/test_bruneton.py`` checks
+the tables against the implementation's sums). They release the GIL (``nogil``), so the radii run on a
 thread per core, and are compiled on first use and cached on disk (``cache=True``).
 """
 
@@ -28,8 +28,27 @@ from numba import njit
 @njit(cache=True, nogil=True)
 def bilinear_sample_sums(rows: np.ndarray, a: np.ndarray, f_a: np.ndarray, b: np.ndarray, f_b: np.ndarray,
                          stride: int) -> np.ndarray:
-    """(K, M, nλ) float32: Σ_i over the samples of rows (K, I, N, nλ) interpolated bilinearly at
-    (a + f_a) (K, M) texels of ``stride`` entries and (b + f_b) (K, M, I) within them."""
+    """Sums over each ray's samples of per-sample rows interpolated bilinearly, (K, M, nλ) float32.
+
+    Σ_i over the samples of rows (K, I, N, nλ) interpolated bilinearly at (a + f_a) (K, M) texels of
+    ``stride`` entries and (b + f_b) (K, M, I) within them.
+
+    Parameters
+    ----------
+    rows : numpy.ndarray
+        Per-sample rows, float32, shape (K, I, N, nλ).
+    a, f_a : numpy.ndarray
+        Texel index (int32) and fraction (float32) along the outer axis, shape (K, M).
+    b, f_b : numpy.ndarray
+        Index (int32) and fraction (float32) within the texel, shape (K, M, I).
+    stride : int
+        Entries per outer texel in a row.
+
+    Returns
+    -------
+    numpy.ndarray
+        The sums, float32, shape (K, M, nλ).
+    """
     n_k, n_i, _, n_l = rows.shape
     n_m = a.shape[1]
     out = np.zeros((n_k, n_m, n_l), np.float32)
@@ -49,8 +68,27 @@ def bilinear_sample_sums(rows: np.ndarray, a: np.ndarray, f_a: np.ndarray, b: np
 @njit(cache=True, nogil=True)
 def linear_sample_sums(rows: np.ndarray, b: np.ndarray, f_b: np.ndarray, scale: np.ndarray,
                        density: np.ndarray) -> np.ndarray:
-    """(K, P, M, nλ) float32: Σ_i over the samples of density (K, I, P) × scale (K, M, I) × rows
-    (K, I, N, nλ) interpolated linearly at (b + f_b) (K, M, I)."""
+    """Sums over each ray's samples of density × scale × rows interpolated linearly, (K, P, M, nλ) float32.
+
+    Σ_i over the samples of density (K, I, P) × scale (K, M, I) × rows (K, I, N, nλ) interpolated linearly at
+    (b + f_b) (K, M, I).
+
+    Parameters
+    ----------
+    rows : numpy.ndarray
+        Per-sample rows, float32, shape (K, I, N, nλ).
+    b, f_b : numpy.ndarray
+        Index (int32) and fraction (float32) in the row, shape (K, M, I).
+    scale : numpy.ndarray
+        Factor per texel and sample (the sun's visibility), float32, shape (K, M, I).
+    density : numpy.ndarray
+        Each density profile at the samples, float32, shape (K, I, P).
+
+    Returns
+    -------
+    numpy.ndarray
+        The sums, float32, shape (K, P, M, nλ).
+    """
     n_k, n_i, _, n_l = rows.shape
     n_m, n_p = b.shape[1], density.shape[2]
     out = np.zeros((n_k, n_p, n_m, n_l), np.float32)

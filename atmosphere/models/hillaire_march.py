@@ -3,7 +3,7 @@
 ``scattered_luminance`` is the inner part of IntegrateScatteredLuminance in Hillaire's reference
 repository (sebh/UnrealEngineSkyAtmosphere, RenderSkyRayMarching.hlsl) for a block of k rays of n
 steps whose per-sample geometry ``hillaire._march_block`` has prepared: the single-scattering
-integral of the seed (Eq. 14–16) plus the multiple scattering σ_s Ψ_ms (Hillaire 2020, Eq. 9–10),
+integral (Hoffman & Preetham 2002, Eq. 14–16) plus the multiple scattering σ_s Ψ_ms (Hillaire 2020, Eq. 9–10),
 the source integrated over each step with constant σ_t (Frostbite's energy-conserving form). Per ray,
 step and wavelength λ:
 
@@ -15,17 +15,16 @@ with T the transmittance from the ray's start to the step, σ_t = Σ_p ρ_p βex
 and σ_s,Φ = Σ_p ρ_p B_p(ν) over the density profiles p (B the phase-weighted scattering at the ray's
 ν; σ_s/4π without a phase), T_sun and Ψ_ms bilinear lookups of the transmittance and
 multiple-scattering LUTs, T_sun times the sun's visibility (0 in the planet's shadow).
-e^{−σ_t dt} − 1 comes precomputed by the caller: numpy's vectorised float32 expm1 is ~6× faster than
+e^{−σ_t dt} − 1 comes precomputed by the caller: numpy's vectorised float32 expm1 is faster than
 a compiled scalar one. ``bilinear_lookups`` and ``trilinear_lookups`` are the per-pixel lookups of
 ``hillaire._filtered``: nested lerps a + f(b − a), along the columns, then the rows, then the slices.
 
-Everything is float32, in the order of the numpy formulation these loops replaced, so the results
-equal it to float32 rounding (measured on 22 Cases, rgb and spectral: ≤ 6e-7 relative on the sky,
-the aerial in-scattering and the multiple-scattering LUT; the aerial transmittance, kept as 1 − T,
-within 2e-7; ``tests/atmosphere/models/test_hillaire_march.py`` checks it). Why compiled: in numpy
-the march is ~45 passes over (rays, steps, nλ) arrays, here one per ray, ~6–9× faster in spectral
-mode (``benchmarks/models.py``). Each loop over λ touches few arrays, which are contiguous, and
-``error_model="numpy"`` lets a division by zero give inf instead of raising: so LLVM vectorises them.
+Everything is float32, in the order of the numpy formulation of the march, so the results equal it
+to float32 rounding (``tests/atmosphere/models/test_hillaire_march.py`` checks it). Why compiled: in
+numpy the march is ~45 passes over (rays, steps, nλ) arrays, here one per ray (the measured
+agreement and speed-up: ``benchmarks/README.md``, "Model tables: build times and accuracy"). Each
+loop over λ touches few arrays, which are contiguous, and ``error_model="numpy"`` lets a division by
+zero give inf instead of raising: so LLVM vectorises them.
 The functions release the GIL (``nogil``), so ``hillaire._march`` runs blocks of rays in threads;
 they are compiled on first use and cached on disk (``cache=True``, in ``__pycache__`` next to this
 file).
@@ -39,8 +38,10 @@ FOUR_PI = np.float32(4 * np.pi)
 
 @njit(cache=True)
 def _bilinear(out: np.ndarray, lut: np.ndarray, row: int, column: int, fy: np.float32, fx: np.float32) -> None:
-    """out[λ] = lut (rows, columns, nλ) filtered at the texel (row + fy, column + fx): lerps a + f(b − a)
-    along the columns, then along the rows."""
+    """out[λ] = lut (rows, columns, nλ) filtered at the texel (row + fy, column + fx).
+
+    Lerps a + f(b − a) along the columns, then along the rows.
+    """
     for l in range(out.shape[0]):
         low = lut[row, column, l] + (lut[row, column + 1, l] - lut[row, column, l]) * fx
         high = lut[row + 1, column, l] + (lut[row + 1, column + 1, l] - lut[row + 1, column, l]) * fx
@@ -50,8 +51,26 @@ def _bilinear(out: np.ndarray, lut: np.ndarray, row: int, column: int, fy: np.fl
 @njit(cache=True, nogil=True)
 def bilinear_lookups(lut: np.ndarray, row: np.ndarray, column: np.ndarray, fy: np.ndarray, fx: np.ndarray,
                      scale: np.ndarray) -> np.ndarray:
-    """(m, nλ) float32: ``lut`` (rows, columns, nλ) filtered at m texels (lowest ``row``, ``column``,
-    fractions ``fy``, ``fx``: ``_bilinear``), each times ``scale`` (m,)."""
+    """Bilinear lookups of ``lut`` at m texels, each times ``scale``.
+
+    Lowest ``row``, ``column``, fractions ``fy``, ``fx``: ``_bilinear``.
+
+    Parameters
+    ----------
+    lut : numpy.ndarray
+        The table, float32, shape (rows, columns, nλ).
+    row, column : numpy.ndarray
+        Lowest texel indices (intp), shape (m,).
+    fy, fx : numpy.ndarray
+        Fractions toward the next row and column, float32, shape (m,).
+    scale : numpy.ndarray
+        Factor per lookup, float32, shape (m,).
+
+    Returns
+    -------
+    numpy.ndarray
+        Float32, shape (m, nλ).
+    """
     out = np.empty((row.shape[0], lut.shape[-1]), np.float32)
     for i in range(row.shape[0]):
         _bilinear(out[i], lut, row[i], column[i], fy[i], fx[i])
@@ -63,9 +82,27 @@ def bilinear_lookups(lut: np.ndarray, row: np.ndarray, column: np.ndarray, fy: n
 @njit(cache=True, nogil=True)
 def trilinear_lookups(volume: np.ndarray, depth: np.ndarray, row: np.ndarray, column: np.ndarray, fz: np.ndarray,
                       fy: np.ndarray, fx: np.ndarray, scale: np.ndarray) -> np.ndarray:
-    """(m, nλ) float32: ``volume`` (slices, rows, columns, nλ) filtered at m texels: the lerp a + f(b − a)
-    by ``fz`` between the bilinear lookups of slices ``depth`` and ``depth`` + 1 (so along the columns,
-    the rows, then the slices), each times ``scale`` (m,)."""
+    """Trilinear lookups of ``volume`` at m texels, each times ``scale``.
+
+    The lerp a + f(b − a) by ``fz`` between the bilinear lookups of slices ``depth`` and ``depth`` + 1 (so
+    along the columns, the rows, then the slices).
+
+    Parameters
+    ----------
+    volume : numpy.ndarray
+        The froxels, float32, shape (slices, rows, columns, nλ).
+    depth, row, column : numpy.ndarray
+        Lowest texel indices (intp), shape (m,).
+    fz, fy, fx : numpy.ndarray
+        Fractions toward the next slice, row and column, float32, shape (m,).
+    scale : numpy.ndarray
+        Factor per lookup, float32, shape (m,).
+
+    Returns
+    -------
+    numpy.ndarray
+        Float32, shape (m, nλ).
+    """
     out = np.empty((row.shape[0], volume.shape[-1]), np.float32)
     low, high = np.empty(volume.shape[-1], np.float32), np.empty(volume.shape[-1], np.float32)
     for i in range(row.shape[0]):
@@ -80,9 +117,10 @@ def trilinear_lookups(volume: np.ndarray, depth: np.ndarray, row: np.ndarray, co
 def scattered_luminance(lost: np.ndarray, dt: np.ndarray, density: np.ndarray, extinction: np.ndarray,
                         scattering: np.ndarray, angular: np.ndarray | None, sun: tuple, sun_visible: np.ndarray,
                         multiple: tuple | None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(L, T, L_f), each (k, nλ) float32: the radiance (sr⁻¹ per unit solar irradiance), the
-    transmittance and the paper's L_f (Eq. 8, the march of σ_s with a unit source) of k rays (module
-    docstring).
+    """The march of k rays: radiance L, transmittance T and the paper's L_f (module docstring).
+
+    L in sr⁻¹ per unit solar irradiance; L_f is Eq. 8, the march of σ_s with a unit source. Returns (L, T,
+    L_f), each (k, nλ) float32.
 
     Arguments, all float32 but the texel indices (intp):
 

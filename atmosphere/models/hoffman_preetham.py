@@ -1,4 +1,4 @@
-"""Hoffman & Preetham 2002: constant-density aerial perspective and sky, the seed's lecture model.
+"""Hoffman & Preetham 2002: constant-density aerial perspective and sky, a lecture model.
 
 N. Hoffman, A. J. Preetham, "Rendering Outdoor Light Scattering in Real Time",
 ATI Technologies / Game Developers Conference 2002 (also the SIGGRAPH 2002/2003
@@ -8,17 +8,17 @@ course notes of the same title). The radiance of a surface at distance s is
     F_ex(s) = exp(−(βR + βM)·s),
     L_in(s, θ) = (βR(θ) + βM(θ)) / (βR + βM) · E_sun · (1 − F_ex(s)),
 
-the closed form of the single-scattering integral (seed Eq. 14–16) for a medium of
+the closed form of the single-scattering integral (Hoffman & Preetham 2002, Eq. 14–16) for a medium of
 constant density along the view ray, lit by a sun that is not attenuated further
 inside it. Here:
 
 - the coefficients are those of the Case's atmosphere at the observer's altitude:
   βR = Σ βsc of the constituents with a Rayleigh phase, βM = Σ βsc of the other
   scattering constituents (Henyey–Greenstein, Cornette–Shanks, tabulated, isotropic),
-  and the angular forms βR(θ) = Σ βsc,c·Φ_c(μ) (m⁻¹ sr⁻¹, seed Eq. 17, 18) over the
+  and the angular forms βR(θ) = Σ βsc,c·Φ_c(μ) (m⁻¹ sr⁻¹, Hoffman & Preetham 2002, Eq. 17, 18) over the
   same constituents;
 - absorption (ozone, absorbing aerosol) is included in the extinction:
-  βex = βR + βM + βab (seed Eq. 9), in F_ex and in the denominator of L_in, so
+  βex = βR + βM + βab (Hoffman & Preetham 2002, Eq. 9), in F_ex and in the denominator of L_in, so
   L_in → (βR(θ)+βM(θ))/βex·E_sun, the single-scattering albedo times the phase, as
   s → ∞. (1 − F_ex)/βex is evaluated as −expm1(−βex s)/βex, which tends to s as
   βex → 0, so an empty atmosphere gives exactly zero in-scattering;
@@ -60,32 +60,30 @@ import numpy as np
 
 from skyref.atmosphere.models.base import (AERIAL, SKY, aerial_in_mode, mode_radiance, require, unit_directions,
                                           valid_directions)
-from skyref.atmosphere.models.common import checked_distances
-from skyref.atmosphere.optical_depth import sun_transmittance as _real_sun_transmittance
-from skyref.atmosphere.optical_depth import view_distance
-from skyref.atmosphere.phase import RayleighPhase
+from skyref.atmosphere.models.common import (ObserverCoefficients, checked_distances, observer_coefficients,
+                                             sky_distance, sun_irradiance_at_observer)
 from skyref.errors import positive
 
 NAME = "hoffman-preetham-2002"
 
 
-# --- helpers (also used by fog.py) -------------------------------------------------------------
-
-def sky_distance(case: Any, directions: np.ndarray, cap: float | None = None) -> np.ndarray:
-    """Distance (m) along unit ``directions`` (..., 3) from the observer to the top of the
-    atmosphere, or to the ground for rays that hit it (``optical_depth.view_distance``),
-    limited to ``cap`` (m) if given; NaN for NaN directions, inf for a ray from space that
-    misses the atmosphere."""
-    ok = valid_directions(directions)
-    mu = np.clip(np.where(ok, directions[..., 2], 0.0), -1.0, 1.0)
-    d = view_distance(case.atmosphere, case.observer_altitude, mu)
-    if cap is not None:
-        d = np.minimum(d, cap)
-    return np.where(ok, d, np.nan)
-
+# --- helpers ------------------------------------------------------------------------------------
 
 def optical_path_factor(beta_ex: np.ndarray, s: np.ndarray) -> np.ndarray:
-    """(1 − exp(−βex·s))/βex (m), written −expm1(−βex s)/βex and s where βex = 0; → 1/βex as s → ∞."""
+    """(1 − exp(−βex·s))/βex (m), written −expm1(−βex s)/βex and s where βex = 0; → 1/βex as s → ∞.
+
+    Parameters
+    ----------
+    beta_ex : array_like
+        βex (m⁻¹), ≥ 0.
+    s : array_like
+        Path length (m), ≥ 0 or inf.
+
+    Returns
+    -------
+    numpy.ndarray
+        The factor (m), the arguments' broadcast shape.
+    """
     beta_ex, s = np.broadcast_arrays(np.asarray(beta_ex, float), np.asarray(s, float))
     positive_beta = beta_ex > 0
     safe = np.where(positive_beta, beta_ex, 1.0)
@@ -93,78 +91,22 @@ def optical_path_factor(beta_ex: np.ndarray, s: np.ndarray) -> np.ndarray:
         return np.where(positive_beta, -np.expm1(-safe * s) / safe, s)
 
 
-@dataclass(frozen=True)
-class ObserverCoefficients:
-    """The atmosphere's coefficients at the observer's altitude (m⁻¹), at ``wavelengths`` (nm).
-
-    ``scatterers`` pairs each scattering constituent's βsc (nλ,) with its phase function;
-    ``rayleigh``/``mie`` are the sums over the Rayleigh-phase and the other scatterers,
-    ``absorption`` the total βab."""
-
-    wavelengths: np.ndarray
-    rayleigh: np.ndarray
-    mie: np.ndarray
-    absorption: np.ndarray
-    scatterers: tuple[tuple[np.ndarray, Any], ...]
-
-    @property
-    def scattering(self) -> np.ndarray:
-        """βsc = βR + βM (nλ,), m⁻¹."""
-        return self.rayleigh + self.mie
-
-    @property
-    def extinction(self) -> np.ndarray:
-        """βex = βR + βM + βab (nλ,), m⁻¹ (seed Eq. 9)."""
-        return self.rayleigh + self.mie + self.absorption
-
-    def angular_scattering(self, mu: np.ndarray) -> np.ndarray:
-        """βR(θ) + βM(θ) = Σ βsc,c·Φ_c(μ) (..., nλ), m⁻¹ sr⁻¹, μ = cos θ (phase.py convention)."""
-        mu = np.asarray(mu, dtype=float)
-        total = np.zeros(mu.shape + self.wavelengths.shape)
-        for beta, phase in self.scatterers:
-            total = total + np.asarray(phase(mu))[..., None] * beta
-        return total
-
-
-def observer_coefficients(atmosphere: Any, altitude: float, wavelengths: np.ndarray) -> ObserverCoefficients:
-    """``ObserverCoefficients`` of ``atmosphere`` at ``altitude`` (m) and ``wavelengths`` (nm)."""
-    wavelengths = np.atleast_1d(np.asarray(wavelengths, dtype=float))
-    rayleigh, mie = np.zeros(wavelengths.shape), np.zeros(wavelengths.shape)
-    absorption = np.zeros(wavelengths.shape)
-    scatterers = []
-    for constituent in atmosphere.constituents:
-        absorption = absorption + constituent.absorption_coefficient(altitude, wavelengths)
-        if constituent.phase is None:
-            continue
-        beta = constituent.scattering_coefficient(altitude, wavelengths)
-        scatterers.append((beta, constituent.phase))
-        if isinstance(constituent.phase, RayleighPhase):
-            rayleigh = rayleigh + beta
-        else:
-            mie = mie + beta
-    return ObserverCoefficients(wavelengths, rayleigh, mie, absorption, tuple(scatterers))
-
-
-def sun_irradiance_at_observer(case: Any) -> np.ndarray:
-    """E_sun/E_TOA (nλ,): the real atmosphere's transmittance of direct sunlight to the observer."""
-    return _real_sun_transmittance(case.atmosphere, case.wavelengths, case.observer_altitude,
-                                   np.clip(np.sin(case.sun_elevation), -1.0, 1.0))
-
-
 # --- the model ----------------------------------------------------------------------------------
 
 @dataclass(frozen=True)
 class HoffmanPreetham:
-    """Hoffman & Preetham 2002 (see the module docstring). ``sky_distance_cap`` (m, optional)
-    limits the path length used for the sky; None uses the distance to the top of the
-    atmosphere (or to the ground below the horizon)."""
+    """Hoffman & Preetham 2002 (see the module docstring).
+
+    ``sky_distance_cap`` (m, optional) limits the path length used for the sky; None uses the distance to the
+    top of the atmosphere (or to the ground below the horizon).
+    """
 
     sky_distance_cap: float | None = None
 
     name = NAME
     description = (
         "Hoffman & Preetham 2002 (\"Rendering Outdoor Light Scattering in Real Time\", ATI/GDC 2002, "
-        "the seed's lecture model): the atmosphere's Rayleigh and Mie coefficients at the observer's "
+        "a lecture model): the atmosphere's Rayleigh and Mie coefficients at the observer's "
         "altitude held constant along the view, F_ex = exp(-(bR+bM+bab)s), L_in = (bR(t)+bM(t))/"
         "(bR+bM+bab)*E_sun*(1-F_ex) with the sun attenuated to the observer by the real atmosphere; "
         "single scattering, no Earth shadow; the sky uses s = the distance to the top of the "
@@ -172,6 +114,7 @@ class HoffmanPreetham:
     capabilities = frozenset({SKY, AERIAL})
 
     def __post_init__(self):
+        """Check the cap: ``InputError`` unless it is None or a positive number of metres."""
         if self.sky_distance_cap is not None:
             object.__setattr__(self, "sky_distance_cap", positive("sky_distance_cap", self.sky_distance_cap))
 
@@ -181,12 +124,44 @@ class HoffmanPreetham:
                 "shadow or twilight")
 
     def coefficients(self, case: Any) -> ObserverCoefficients:
-        """The constant coefficients the model uses for ``case`` (at ``case.wavelengths``)."""
+        """The constant coefficients the model uses for ``case`` (at ``case.wavelengths``).
+
+        Parameters
+        ----------
+        case : CaseLike
+            The Case.
+
+        Returns
+        -------
+        ObserverCoefficients
+            βR, βM, βab (m⁻¹) at the observer's altitude.
+        """
         return observer_coefficients(case.atmosphere, case.observer_altitude, case.wavelengths)
 
     def spectral_aerial(self, case: Any, directions: Any, distance: Any) -> tuple[np.ndarray, np.ndarray]:
-        """Per wavelength: (F_ex (..., nλ), L_in (..., nλ) in sr⁻¹ per unit top-of-atmosphere solar
-        irradiance) for unit ``directions`` (..., 3) at ``distance`` (...) m."""
+        """F_ex and L_in per wavelength for a surface at ``distance`` along ``directions``.
+
+        Parameters
+        ----------
+        case : CaseLike
+            The Case; the sun must be above the horizon.
+        directions : array_like
+            Unit view vectors in the observer frame, shape (..., 3).
+        distance : array_like
+            Distance to the surface (m), ≥ 0 or inf, broadcast to (...).
+
+        Returns
+        -------
+        transmittance : numpy.ndarray
+            F_ex, dimensionless, shape (..., nλ).
+        radiance : numpy.ndarray
+            L_in, sr⁻¹ per unit top-of-atmosphere solar irradiance, shape (..., nλ).
+
+        Raises
+        ------
+        NotCovered
+            If the sun is below the horizon.
+        """
         self._require_sun(case)
         v = unit_directions(directions)
         s = checked_distances(distance, v.shape[:-1])
@@ -205,24 +180,75 @@ class HoffmanPreetham:
         return np.where(nan, np.nan, f_ex), np.where(nan, np.nan, l_in)
 
     def aerial_perspective(self, case: Any, directions: Any, distance: Any) -> tuple[np.ndarray, np.ndarray]:
-        """(transmittance (..., 3), in-scattered radiance (..., 3) in the mode's units) of a surface
-        at ``distance`` (m) along ``directions``: surface·transmittance + inscatter."""
+        """Transmittance and in-scattered radiance to a surface at ``distance`` along ``directions``.
+
+        Parameters
+        ----------
+        case : CaseLike
+            The Case; the sun must be above the horizon.
+        directions : array_like
+            Unit view vectors in the observer frame, shape (..., 3).
+        distance : array_like
+            Distance to the surface (m), ≥ 0 or inf, broadcast to (...).
+
+        Returns
+        -------
+        transmittance : numpy.ndarray
+            F_ex, dimensionless, shape (..., 3).
+        inscatter : numpy.ndarray
+            L_in in the mode's units, shape (..., 3): the surface is seen as surface·transmittance + inscatter.
+
+        Raises
+        ------
+        NotCovered
+            If the sun is below the horizon.
+        InputError
+            If a distance is negative or does not broadcast.
+        """
         return aerial_in_mode(case, *self.spectral_aerial(case, directions, distance))
 
     def sky_radiance(self, case: Any, directions: Any) -> np.ndarray:
-        """Radiance (..., 3) in the mode's units: L_in over the sky distance (module docstring)."""
+        """Radiance (..., 3) in the mode's units: L_in over the sky distance (module docstring).
+
+        Parameters
+        ----------
+        case : CaseLike
+            The Case.
+        directions : array_like
+            Unit view vectors in the observer frame, shape (..., 3).
+
+        Returns
+        -------
+        numpy.ndarray
+            Radiance in the mode's units, shape (..., 3).
+
+        Raises
+        ------
+        NotCovered
+            If the sun is below the horizon.
+        """
         self._require_sun(case)
         v = unit_directions(directions)
         _, l_in = self.spectral_aerial(case, v, sky_distance(case, v, self.sky_distance_cap))
         return mode_radiance(case, l_in)
 
     def sun_transmittance(self, case: Any) -> np.ndarray:
-        """(nλ,) the real atmosphere's transmittance to the observer (the model's input E_sun/E_TOA)."""
+        """(nλ,) the real atmosphere's transmittance to the observer (the model's input E_sun/E_TOA).
+
+        Parameters
+        ----------
+        case : CaseLike
+            The Case.
+
+        Returns
+        -------
+        numpy.ndarray
+            Dimensionless in [0, 1], shape (nλ,).
+        """
         self._require_sun(case)
         return sun_irradiance_at_observer(case)
 
 
 MODEL = HoffmanPreetham()
 
-__all__ = ["HoffmanPreetham", "MODEL", "ObserverCoefficients", "observer_coefficients",
-           "optical_path_factor", "sky_distance", "sun_irradiance_at_observer"]
+__all__ = ["HoffmanPreetham", "MODEL", "optical_path_factor"]

@@ -3,8 +3,8 @@
 T. Nishita, T. Sirai, K. Tadamura, E. Nakamae, "Display of the Earth Taking into
 Account Atmospheric Scattering", SIGGRAPH 93 (Computer Graphics Proceedings,
 Annual Conference Series, 1993, pp. 175–182). The paper integrates, along each
-view ray, the sunlight scattered once towards the eye (its Eq. 1–4; seed Eq. 15
-with one scattering event):
+view ray, the sunlight scattered once towards the eye (its Eq. 1–4; Hoffman & Preetham
+2002, Eq. 15, with one scattering event):
 
     L1(d, λ) = ∫ T(0, t) Σ_c βsc,c(h(t), λ) Φ_c(μ_s) T_sun(h(t), μ_sun(t)) dt,
 
@@ -22,7 +22,8 @@ ground is black; rays below the horizon are integrated up to the ground). Refrac
 and the sun's finite disc are ignored too, as by the path tracer.
 
 Sun optical-depth table (``SunColumnTable``). Per density profile ρ_p (the
-constituents' extinctions then combine the columns per wavelength, seed Eq. 4, 8, 9):
+constituents' extinctions then combine the columns per wavelength, τ(λ) = Σ_c βex,c(λ) C_c,
+Hoffman & Preetham 2002, Eq. 4, 8, 9):
 the column C_p(h, μ) = ∫ρ_p dt (m) from altitude h along the direction with cos
 zenith μ to the top of the atmosphere. It is stored for μ ≥ 0 only, as the mean
 density m = C/ℓ (ℓ the exact geometric distance to the top: m stays finite, → ρ(h_top),
@@ -35,10 +36,8 @@ columns of near-horizontal rays vary as (h_b − h)^{3/2}. Every entry comes fro
 ``optical_depth.column``. A direction below the local horizontal (μ < 0) uses the
 symmetry of the line about its tangent point at altitude h_t:
 C(h, μ) = 2 C(h_t, 0) − C(h, −μ); below the geometric horizon, μ < −√(1 − (R_g/r)²),
-the ray hits the planet and T_sun = 0 (Earth's shadow). Measured against
-``optical_depth.sun_transmittance``: |ΔT| < 1e-4 everywhere (earth-bruneton,
-earth-physical). The table is built once per (profiles, planet) and cached
-(``sun_column_table``, ~1 s for three profiles).
+the ray hits the planet and T_sun = 0 (Earth's shadow). The table is built once per
+(profiles, planet) and cached (``sun_column_table``).
 
 View-ray quadrature. Each ray's part inside the atmosphere ([t_enter, t_exit] of
 ``planet.atmosphere_segment``, or up to the aerial ``distance``) is cut where the
@@ -58,10 +57,9 @@ quadrature on the same nodes (the Gauss nodes' Lagrange interpolant integrated u
 to each node, exact for degree < order), carried over sub-intervals and pieces in
 column space (∫ρ_p dt per profile), so that the wavelengths enter only through one
 matrix product per node. Pieces inside the shadow contribute extinction only.
-Measured against ``validate.single_scattering`` (scipy quad_vec, epsrel 1e-6):
-≤ 6e-5 relative in every channel for zenith, near-sun, anti-sun, 0.2–3° above and
-below the horizon, from 2 m, 10 km and 100 km, sun at 60°, 10°, −2° and −4°
-(earth-bruneton, earth-physical).
+The table's and the quadrature's measured errors (against ``optical_depth.sun_transmittance`` and
+``validate.single_scattering``) and the table's build time: ``benchmarks/README.md``, "Model tables:
+build times and accuracy".
 
 Choices: directions below the horizon integrate to the ground (black, no ground
 reflection); the sun may be below the horizon (shadowed points give 0, twilight
@@ -88,7 +86,8 @@ from skyref.atmosphere.models.common import Optics, profile_optics
 from skyref.atmosphere.optical_depth import column
 from skyref.atmosphere.quadrature import cumulative_matrix
 from skyref.atmosphere.optical_depth import sun_transmittance as _exact_sun_transmittance
-from skyref.atmosphere.planet import radius_after, rise_after, air_segment
+from skyref.atmosphere.arrays import NUMPY
+from skyref.atmosphere.planet import distance_to_rise, radius_after, rise_after, air_segment
 from skyref.errors import InputError
 
 NAME = "nishita-1993"
@@ -98,7 +97,7 @@ _TABLE_ALTITUDES = 256    # rows of the sun column table (altitude)
 _GRID_POWER = 1.5         # grading of the table's rows toward each breakpoint from below
 _TABLE_COSINES = 64       # columns of the sun column table (uniform in x = √μ)
 _TABLE_RTOL = 1e-7        # relative accuracy of the table's columns (optical_depth.column)
-_BLOCK = 1 << 22          # node·(profiles + wavelengths) values evaluated at once (memory)
+_VALUES_PER_BLOCK = 1 << 22  # node·(profiles + wavelengths) values evaluated at once (memory)
 
 
 @lru_cache(maxsize=8)
@@ -111,18 +110,22 @@ def _gauss_legendre(order: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 # --- sun column table ---------------------------------------------------------------------------
 
 def _distance_to_top(r: np.ndarray, mu: np.ndarray, top_radius: float, h: np.ndarray, top: float) -> np.ndarray:
-    """Distance ℓ ≥ 0 (m) from radius r (altitude h ≤ top) along cos zenith μ ≥ 0 to the top radius:
-    the positive root of t² + 2 r μ t − c = 0, c = R_t² − r² = (top − h)(R_t + r), as c/q (stable)."""
+    """Distance ℓ ≥ 0 (m) from radius r (altitude h ≤ top) along cos zenith μ ≥ 0 to the top radius.
+
+    The positive root of t² + 2 r μ t − c = 0, c = R_t² − r² = (top − h)(R_t + r), as c/q (stable).
+    """
     c = np.maximum(top - h, 0.0) * (top_radius + r)
     q = r * mu + np.sqrt((r * mu) ** 2 + c)
     return np.where(q > 0, c / np.where(q > 0, q, 1.0), 0.0)
 
 
 def _altitude_grid(profiles: tuple[DensityProfile, ...], top_altitude: float, n: int) -> np.ndarray:
-    """About n altitudes (m) from 0 to the top. The profiles' breakpoints are grid lines (a column
-    is not smooth in altitude there); between them the rows are graded toward the upper end,
-    h = high − (high − low)(1 − u)^p, u uniform, p = _GRID_POWER, because the column of a
-    near-horizontal ray from just below a breakpoint h_b varies as (h_b − h)^{3/2}."""
+    """About n altitudes (m) from 0 to the top.
+
+    The profiles' breakpoints are grid lines (a column is not smooth in altitude there); between them the rows
+    are graded toward the upper end, h = high − (high − low)(1 − u)^p, u uniform, p = _GRID_POWER, because the
+    column of a near-horizontal ray from just below a breakpoint h_b varies as (h_b − h)^{3/2}.
+    """
     ends = sorted({0.0, top_altitude} | {float(b) for p in profiles for b in p.breakpoints if 0 < b < top_altitude})
     pieces = [high - (high - low) * (1 - np.linspace(0.0, 1.0, max(2, round(n * (high - low) / top_altitude) + 1)))
               ** _GRID_POWER for low, high in zip(ends, ends[1:])]
@@ -140,7 +143,8 @@ class SunColumnTable:
     smooth in altitude) × ``root_cosines`` x = √μ (uniform), and interpolated linearly in
     altitude and by a cubic spline in x (clamped, dm/dx = 0, at x = 0: m is a smooth function of
     μ = x²). ``cells[i, j]`` holds the spline coefficients (rows i and i + 1, powers 3..0 of
-    x − x_j, profiles) of cell (i, j)."""
+    x − x_j, profiles) of cell (i, j).
+    """
 
     profiles: tuple[DensityProfile, ...]
     ground_radius: float
@@ -153,6 +157,26 @@ class SunColumnTable:
     @classmethod
     def build(cls, profiles: tuple[DensityProfile, ...], ground_radius: float, top_altitude: float,
               n_altitudes: int = _TABLE_ALTITUDES, n_cosines: int = _TABLE_COSINES) -> "SunColumnTable":
+        """The table of ``profiles`` on a planet, every entry from ``optical_depth.column``.
+
+        Parameters
+        ----------
+        profiles : tuple of DensityProfile
+            The density profiles, one column each.
+        ground_radius : float
+            R_g (m).
+        top_altitude : float
+            Thickness of the atmosphere (m).
+        n_altitudes : int
+            Rows: altitudes, graded toward each breakpoint from below.
+        n_cosines : int
+            Columns: values of x = √μ in [0, 1].
+
+        Returns
+        -------
+        SunColumnTable
+            The table.
+        """
         altitudes = _altitude_grid(profiles, top_altitude, n_altitudes)
         root_cosines = np.linspace(0.0, 1.0, n_cosines)
         h, x = np.meshgrid(altitudes, root_cosines, indexing="ij")
@@ -219,8 +243,24 @@ class SunColumnTable:
         return self._length(h, np.zeros_like(h))[:, None] * mean
 
     def columns(self, h: Any, mu: Any) -> tuple[np.ndarray, np.ndarray]:
-        """(columns (..., P) in m, shadow (...) bool) from altitude h (m, 0 ≤ h ≤ top) toward cos
-        zenith μ; where ``shadow`` the ray hits the planet and the columns are 0 (meaningless)."""
+        """(columns (..., P) in m, shadow (...) bool) from altitude h (m, 0 ≤ h ≤ top) toward cos zenith μ.
+
+        Where ``shadow`` the ray hits the planet and the columns are 0 (meaningless).
+
+        Parameters
+        ----------
+        h : array_like
+            Altitude (m), 0 ≤ h ≤ top.
+        mu : array_like
+            Cosine of the ray's zenith angle.
+
+        Returns
+        -------
+        columns : numpy.ndarray
+            ∫ρ_p dt per profile (m), shape (..., P).
+        shadow : numpy.ndarray of bool
+            Whether the ray hits the planet, shape (...).
+        """
         h, mu = np.broadcast_arrays(np.asarray(h, dtype=float), np.asarray(mu, dtype=float))
         shape = h.shape
         h = np.clip(h.ravel(), 0.0, self.top_altitude)
@@ -247,7 +287,22 @@ class SunColumnTable:
 @lru_cache(maxsize=16)
 def sun_column_table(profiles: tuple[DensityProfile, ...], ground_radius: float,
                      top_altitude: float) -> SunColumnTable:
-    """The cached ``SunColumnTable`` of these profiles on this planet (built in ~1 s for 3 profiles)."""
+    """The cached ``SunColumnTable`` of these profiles on this planet.
+
+    Parameters
+    ----------
+    profiles : tuple of DensityProfile
+        The density profiles.
+    ground_radius : float
+        R_g (m).
+    top_altitude : float
+        Thickness of the atmosphere (m).
+
+    Returns
+    -------
+    SunColumnTable
+        The table, built on first use.
+    """
     return SunColumnTable.build(profiles, ground_radius, top_altitude)
 
 
@@ -255,8 +310,10 @@ def sun_column_table(profiles: tuple[DensityProfile, ...], ground_radius: float,
 
 def _cylinder_interval(r0: float, mu: np.ndarray, b: np.ndarray, sun: np.ndarray, ground_radius: float,
                        altitude: float = 0.0):
-    """(t1, t2): the part of each view ray where the ray toward the sun passes below ``altitude`` (m)
-    ahead of the point (for altitude 0: the planet's shadow); t1 = t2 = inf where there is none.
+    """(t1, t2) of the view rays' part in the shadow cylinder of an altitude.
+
+    The part of each view ray where the ray toward the sun passes below ``altitude`` (m) ahead of the point
+    (for altitude 0: the planet's shadow); t1 = t2 = inf where there is none.
 
     With p(t) = (0, 0, r0) + t d from the planet centre, a = p(0)·s and b = d·s, that is
     |p|² − (p·s)² < (R_g + altitude)² (inside the cylinder of that radius along the sun) and
@@ -288,10 +345,12 @@ def _cylinder_interval(r0: float, mu: np.ndarray, b: np.ndarray, sun: np.ndarray
 
 def _pieces(r0: float, mu: np.ndarray, b: np.ndarray, sun: np.ndarray, start: np.ndarray, end: np.ndarray,
             ground_radius: float, breakpoints: np.ndarray):
-    """Each ray's [start, end] cut where the integrand is not smooth: at the tangent point, where it
-    enters and leaves the planet's shadow, and where the sun ray's tangent point crosses a profile
-    breakpoint altitude. Returns (starts, ends, shadowed) (n, m), ascending, with zero-length pieces
-    where a cut falls outside; ``shadowed`` marks the pieces inside the planet's shadow."""
+    """Each ray's [start, end] cut where the integrand is not smooth.
+
+    At the tangent point, where it enters and leaves the planet's shadow, and where the sun ray's tangent
+    point crosses a profile breakpoint altitude. Returns (starts, ends, shadowed) (n, m), ascending, with
+    zero-length pieces where a cut falls outside; ``shadowed`` marks the pieces inside the planet's shadow.
+    """
     s1, s2 = _cylinder_interval(r0, mu, b, sun, ground_radius)
     cuts = [-r0 * mu, s1, s2]
     for altitude in breakpoints:
@@ -305,20 +364,14 @@ def _pieces(r0: float, mu: np.ndarray, b: np.ndarray, sun: np.ndarray, start: np
     return starts, ends, (middle > s1[:, None]) & (middle < s2[:, None])
 
 
-def _distance_to_rise(r: np.ndarray, mu: np.ndarray, rise: np.ndarray) -> np.ndarray:
-    """Distance s ≥ 0 (m) along a rising ray (radius r, cos zenith μ ≥ 0) to gain altitude ``rise`` (m):
-    the positive root of s² + 2 r μ s − a (2r + a) = 0, as c/q (stable)."""
-    c = rise * (2 * r + rise)
-    q = r * mu + np.sqrt((r * mu) ** 2 + c)
-    return np.where(q > 0, c / np.where(q > 0, q, 1.0), 0.0)
-
-
 @dataclass(frozen=True)
 class _Pieces:
-    """Ray pieces on which the altitude is monotone, described from their low end: the ray
-    index, cos zenith μ of the ray, start a and end e (m along the ray), ``rising`` (the low end
-    is a), the low end's altitude (m), radius (m) and |cos zenith|, the length (m) and altitude
-    gain (m) along the piece, and ``lit`` (outside the planet's shadow)."""
+    """Ray pieces on which the altitude is monotone, described from their low end.
+
+    The ray index, cos zenith μ of the ray, start a and end e (m along the ray), ``rising`` (the low end is
+    a), the low end's altitude (m), radius (m) and |cos zenith|, the length (m) and altitude gain (m) along
+    the piece, and ``lit`` (outside the planet's shadow).
+    """
 
     ray: np.ndarray
     mu: np.ndarray
@@ -340,11 +393,11 @@ def _described(h0: float, r0: float, ray: np.ndarray, mu: np.ndarray, a: np.ndar
                lit: np.ndarray, ground_radius: float) -> _Pieces:
     rising = r0 * mu + 0.5 * (a + e) >= 0
     t_low = np.where(rising, a, e)
-    h_low = h0 + rise_after(r0, mu, t_low)
+    h_low = h0 + rise_after(NUMPY, r0, mu, t_low)
     r_low = ground_radius + h_low
-    mu_low = np.abs(r0 * mu + t_low) / radius_after(r0, mu, t_low)
+    mu_low = np.abs(r0 * mu + t_low) / radius_after(NUMPY, r0, mu, t_low)
     length = e - a
-    return _Pieces(ray, mu, a, e, rising, h_low, r_low, mu_low, length, rise_after(r_low, mu_low, length), lit)
+    return _Pieces(ray, mu, a, e, rising, h_low, r_low, mu_low, length, rise_after(NUMPY, r_low, mu_low, length), lit)
 
 
 def _sub_interval_counts(pieces: _Pieces, n_sub: int, top: float, breakpoints: np.ndarray):
@@ -352,7 +405,8 @@ def _sub_interval_counts(pieces: _Pieces, n_sub: int, top: float, breakpoints: n
 
     A piece rising through the whole atmosphere gets ``n_sub`` graded sub-intervals; one rising less
     gets as many as keep the same geometric grading ratio (at least 1), e.g. 1 for a ray from 2 m
-    to the ground; plus one sub-interval per breakpoint altitude it crosses."""
+    to the ground; plus one sub-interval per breakpoint altitude it crosses.
+    """
     full = np.log1p(top / _GRADING_HEIGHT)
     graded = np.clip(np.ceil(n_sub * np.log1p(pieces.gain / _GRADING_HEIGHT) / full - 1e-9), 1, n_sub).astype(int)
     crossing = breakpoints[None, :] - pieces.h_low[:, None]
@@ -361,14 +415,16 @@ def _sub_interval_counts(pieces: _Pieces, n_sub: int, top: float, breakpoints: n
 
 
 def _nodes(pieces: _Pieces, n_graded: int, crossings: np.ndarray, gauss_nodes: np.ndarray):
-    """(t (k, n, g) m along the ray, half-widths (k, n) m) of the Gauss nodes of pieces with
-    ``n_graded`` graded sub-intervals (geometric in altitude gain from the low end, module docstring)
-    and one more per breakpoint crossing (gains ``crossings`` (k, c) m), running from the low end."""
+    """(t (k, n, g) m along the ray, half-widths (k, n) m) of the Gauss nodes of pieces.
+
+    Each piece has ``n_graded`` graded sub-intervals (geometric in altitude gain from the low end, module
+    docstring) and one more per breakpoint crossing (gains ``crossings`` (k, c) m), running from the low end.
+    """
     log_gain = np.log1p(pieces.gain / _GRADING_HEIGHT)[:, None]
     graded = _GRADING_HEIGHT * np.expm1(np.arange(1, n_graded) / n_graded * log_gain)
     rise = np.sort(np.concatenate([graded, crossings], axis=1), axis=1)
     r, m, length = pieces.r_low[:, None], pieces.mu_low[:, None], pieces.length[:, None]
-    inner = np.minimum(_distance_to_rise(r, m, rise), length)
+    inner = np.minimum(distance_to_rise(NUMPY, r, m, rise), length)
     edges = np.concatenate([np.zeros_like(r), inner, length], axis=1)
     half = 0.5 * np.diff(edges, axis=1)
     s = edges[:, :-1, None] + half[..., None] * (gauss_nodes + 1)
@@ -385,7 +441,7 @@ def _ray_block(optics: Optics, table: SunColumnTable, h0: float, sun: np.ndarray
     r0 = R + h0
     mu = np.clip(d[:, 2], -1.0, 1.0)
     b = np.clip(d @ sun, -1.0, 1.0)
-    enter, leave = air_segment(np.full(mu.shape, h0), mu, R, top)
+    enter, leave = air_segment(NUMPY, np.full(mu.shape, h0), mu, R, top)
     reaches = np.isfinite(enter)
     start = np.where(reaches, enter, 0.0)
     end = np.where(reaches, np.maximum(np.minimum(leave, limit), start), 0.0)
@@ -405,7 +461,7 @@ def _ray_block(optics: Optics, table: SunColumnTable, h0: float, sun: np.ndarray
         group = pieces.take(index)
         c = int(n_crossed[index[0]])
         t, half = _nodes(group, int(n_graded[index[0]]), crossings[index, :c], gauss_nodes)
-        h = h0 + rise_after(r0, group.mu[:, None, None], t)
+        h = h0 + rise_after(NUMPY, r0, group.mu[:, None, None], t)
         density = np.stack([p(h) for p in optics.profiles], axis=-1)         # (k, n, g, P)
         sub_totals = half[..., None] * np.einsum("j,knjp->knp", gauss_weights, density)
         from_low = (np.cumsum(sub_totals, axis=1) - sub_totals)[:, :, None, :] + half[..., None, None] * (
@@ -427,7 +483,7 @@ def _ray_block(optics: Optics, table: SunColumnTable, h0: float, sun: np.ndarray
         total = piece_total[index][:, None, None, :]
         view = before[index][:, None, None, :] + np.where(group.rising[:, None, None, None], from_low,
                                                           total - from_low)
-        mu_sun = (r0 * sun[2] + t * b[group.ray][:, None, None]) / radius_after(r0, group.mu[:, None, None], t)
+        mu_sun = (r0 * sun[2] + t * b[group.ray][:, None, None]) / radius_after(NUMPY, r0, group.mu[:, None, None], t)
         sun_columns, shadow = table.columns(h, mu_sun)
         attenuation = np.exp(-(view + sun_columns) @ optics.extinction)       # (k, n, g, nλ)
         attenuation[shadow] = 0.0
@@ -443,12 +499,41 @@ def _ray_block(optics: Optics, table: SunColumnTable, h0: float, sun: np.ndarray
 
 def single_scattering(atmosphere: Any, observer_altitude: float, sun: Any, directions: Any, wavelengths: Any,
                       distance: Any = None, sub_intervals: int = 4, order: int = 6) -> tuple[np.ndarray, np.ndarray]:
-    """(transmittance T(0, t_end) (..., nλ), single-scattered radiance (..., nλ) in sr⁻¹ per unit
-    top-of-atmosphere solar irradiance) along unit ``directions`` (..., 3) from ``observer_altitude``
-    (m), ``sun`` the unit vector toward the sun (observer frame, +Z zenith), at ``wavelengths`` (nm).
+    """Transmittance and single-scattered radiance along each view ray (module docstring).
 
-    The ray ends where it leaves the atmosphere or hits the ground, or at ``distance`` (m, broadcast
-    to the directions' shape; inf = no limit) if that comes first. NaN directions or distances give NaN.
+    The ray ends where it leaves the atmosphere or hits the ground, or at ``distance`` if that comes first.
+    NaN directions or distances give NaN.
+
+    Parameters
+    ----------
+    atmosphere : Atmosphere
+        The atmosphere.
+    observer_altitude : float
+        Altitude of the observer above the ground (m), ≥ 0.
+    sun : array_like
+        Unit vector toward the sun in the observer frame (+Z zenith), shape (3,).
+    directions : array_like
+        Unit view vectors in the observer frame, shape (..., 3).
+    wavelengths : array_like
+        Wavelengths (nm), shape (nλ,).
+    distance : array_like or None
+        Where the ray ends (m), broadcast to the directions' shape; None or inf: no limit.
+    sub_intervals : int
+        Graded sub-intervals of a piece that rises through the whole atmosphere, ≥ 1.
+    order : int
+        Gauss–Legendre nodes per sub-interval, ≥ 1.
+
+    Returns
+    -------
+    transmittance : numpy.ndarray
+        T(0, t_end), dimensionless, shape (..., nλ).
+    radiance : numpy.ndarray
+        Single-scattered radiance, sr⁻¹ per unit top-of-atmosphere solar irradiance, shape (..., nλ).
+
+    Raises
+    ------
+    InputError
+        If ``directions`` is not of shape (..., 3) or a distance is negative.
     """
     wavelengths = np.atleast_1d(np.asarray(wavelengths, dtype=float))
     v = np.asarray(directions, dtype=float)
@@ -476,7 +561,8 @@ def single_scattering(atmosphere: Any, observer_altitude: float, sun: Any, direc
     d, d_limit = v[ok], limit[ok]
     P, n_lambda = optics.extinction.shape
     # Rays per block: most rays have 1 or 2 pieces (up to 3 + 2B cuts at low sun).
-    step = max(1, _BLOCK // (2 * (sub_intervals + len(optics.breakpoints)) * order * (3 * P + 2 * n_lambda)))
+    step = max(1, _VALUES_PER_BLOCK
+               // (2 * (sub_intervals + len(optics.breakpoints)) * order * (3 * P + 2 * n_lambda)))
     columns, values = np.zeros((len(d), P)), np.zeros((len(d), n_lambda))
     for i in range(0, len(d), step):
         columns[i:i + step], values[i:i + step] = _ray_block(optics, table, h0, sun, d[i:i + step],
@@ -487,8 +573,26 @@ def single_scattering(atmosphere: Any, observer_altitude: float, sun: Any, direc
 
 
 def sun_transmittance_at(atmosphere: Any, altitude: Any, mu_sun: Any, wavelengths: Any) -> np.ndarray:
-    """T_sun (..., nλ) from the cached table at altitude (m, inside the atmosphere) and cos sun zenith μ_sun:
-    what the sky integral uses at each sample point (0 in the planet's shadow)."""
+    """T_sun (..., nλ) from the cached table at altitude (m, inside the atmosphere) and cos sun zenith μ_sun.
+
+    What the sky integral uses at each sample point (0 in the planet's shadow).
+
+    Parameters
+    ----------
+    atmosphere : Atmosphere
+        The atmosphere.
+    altitude : array_like
+        Altitude (m), inside the atmosphere.
+    mu_sun : array_like
+        Cosine of the sun's zenith angle.
+    wavelengths : array_like
+        Wavelengths (nm), shape (nλ,).
+
+    Returns
+    -------
+    numpy.ndarray
+        T_sun, dimensionless in [0, 1], shape (..., nλ).
+    """
     wavelengths = np.atleast_1d(np.asarray(wavelengths, dtype=float))
     optics = profile_optics(atmosphere, wavelengths)
     h, mu = np.broadcast_arrays(np.asarray(altitude, dtype=float), np.asarray(mu_sun, dtype=float))
@@ -503,9 +607,11 @@ def sun_transmittance_at(atmosphere: Any, altitude: Any, mu_sun: Any, wavelength
 
 @dataclass(frozen=True)
 class Nishita1993(SpectralModel):
-    """Nishita et al. 1993 single scattering (module docstring): ``sub_intervals`` graded sub-intervals
-    of ``order``-point Gauss–Legendre for a ray piece through the whole atmosphere (fewer for
-    shorter pieces), plus one per breakpoint it crosses."""
+    """Nishita et al. 1993 single scattering (module docstring).
+
+    ``sub_intervals`` graded sub-intervals of ``order``-point Gauss–Legendre for a ray piece through the whole
+    atmosphere (fewer for shorter pieces), plus one per breakpoint it crosses.
+    """
 
     sub_intervals: int = 4
     order: int = 6
@@ -521,18 +627,48 @@ class Nishita1993(SpectralModel):
     capabilities = frozenset({SKY, AERIAL, SUN})
 
     def __post_init__(self):
+        """Check the quadrature settings: ``InputError`` unless each is an integer ≥ 1."""
         for field, value in (("sub_intervals", self.sub_intervals), ("order", self.order)):
             if not (isinstance(value, int) and value >= 1):
                 raise InputError(field, value, "must be an integer >= 1")
 
     def spectral(self, case: Any, directions: Any, distance: Any = None) -> tuple[np.ndarray, np.ndarray]:
-        """(transmittance (..., nλ), radiance (..., nλ) sr⁻¹ per unit solar irradiance) at case.wavelengths."""
+        """(transmittance (..., nλ), radiance (..., nλ) sr⁻¹ per unit solar irradiance) at case.wavelengths.
+
+        Parameters
+        ----------
+        case : CaseLike
+            The Case.
+        directions : array_like
+            Unit view vectors in the observer frame, shape (..., 3).
+        distance : array_like or None
+            Distance to the surface (m), ≥ 0 or inf, broadcast to (...); None for the sky.
+
+        Returns
+        -------
+        transmittance : numpy.ndarray
+            Dimensionless, shape (..., nλ) at ``case.wavelengths``.
+        radiance : numpy.ndarray
+            sr⁻¹ per unit solar irradiance, shape (..., nλ).
+        """
         return single_scattering(case.atmosphere, case.observer_altitude, case.sun_direction, directions,
                                  case.wavelengths, distance, self.sub_intervals, self.order)
 
     def sun_transmittance(self, case: Any) -> np.ndarray:
-        """(nλ,) transmittance of direct sunlight to the observer: the table's inside the atmosphere,
-        ``optical_depth.sun_transmittance`` for an observer above it."""
+        """(nλ,) transmittance of direct sunlight to the observer.
+
+        The table's inside the atmosphere, ``optical_depth.sun_transmittance`` for an observer above it.
+
+        Parameters
+        ----------
+        case : CaseLike
+            The Case.
+
+        Returns
+        -------
+        numpy.ndarray
+            Dimensionless in [0, 1], shape (nλ,).
+        """
         mu_sun = float(np.clip(np.sin(case.sun_elevation), -1.0, 1.0))
         if case.observer_altitude >= case.atmosphere.thickness:
             return _exact_sun_transmittance(case.atmosphere, case.wavelengths, case.observer_altitude, mu_sun)

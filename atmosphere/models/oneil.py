@@ -64,28 +64,11 @@ an Atmosphere (K_R = 0.0025, K_M = 0.0010 per unit thickness with λ in µm as i
 the chapter's wavelengths 650/570/475 nm only set the 1/λ⁴ law, evaluated at the Case's
 wavelengths), so the suite can score the model where its fit is valid.
 
-Measured (``tests/atmosphere/models/test_oneil.py``; sky views 2–89° elevation, observer 2 m):
-
-- The model reproduces a transcription of the demo's shaders in the demo's units (R_g = 10,
-  R_t = 10.25) to 1e-9, with colour = E_sun × radiance.
-- The scale-function column against ``optical_depth.column``: at the design point (R_t =
-  1.025 R_g, s = 0.25) within 2.7 % for altitudes ≤ 0.1 L and μ ∈ [0.05, 1] (+1.6 % at the
-  zenith from the ground: the prefactor s is the column of an atmosphere without a top;
-  −2.4 % at the horizon), 6 % at 0.3 L. With earth-bruneton's radii (R_g = 106 L) and the
-  Rayleigh s = 8/60 it is right at the zenith (−0.2 %) but 18 % low at μ = 0.1, 32 % at
-  μ = 0.05 and 56 % at the horizon (2.3× too small).
-- Against ``nishita`` (exact single scattering) at the design point (``design_atmosphere``):
-  with the shaders' 2 samples 15 % low (median; sun 45°; 11 % at sun 10°), ≤ 35 % (blue near
-  the horizon): the midpoint rule under-counts the exponential column (2 samples give 0.85 of
-  the zenith column at s = 0.25, 0.59 at s = 8/60); with 256 samples (the fit alone) ≤ 2.8 %
-  (≤ 5 % down to 0.5° elevation, 15 % with the sun at 2°).
-- On earth-bruneton: median error 26–37 % (sun 10°–45°), up to 3.5× too bright near the sun,
-  where the shader's single density puts 6.7× the aerosol column (8 km instead of 1.2 km) into
-  the Mie glow; at sunset (sun 2°) the horizon is up to 18× too bright in blue (the horizontal
-  columns of the view and the sun are 2.3× too small); at sun −2° the zenith is 3–8× too bright
-  (no shadow). With one 8 km profile for both constituents and 256 samples (the fit alone)
-  the sky is within 7 % above 10° elevation (sun ≥ 45°), 1.7× too bright at 2° and 2.7× at 0.5°.
-- 256×128 latlong, rgb: sky 0.02 s, aerial 0.02 s; spectral (94 bands): 0.25 s, 0.34 s.
+Measured against a transcription of the demo's shaders, ``optical_depth.column`` and ``nishita``, at the
+chapter's design point and on earth-bruneton, and the model's frame times: ``benchmarks/README.md``,
+"Model tables: build times and accuracy" (``tests/atmosphere/models/test_oneil.py`` pins them). Its
+errors come from the scale function fitted for one geometry (R_t = 1.025 R_g, s = 0.25), the
+shaders' 2-sample midpoint rule and the single density shared by Rayleigh and Mie.
 
 Deviations from the shipped shaders: GroundFromAtmosphere/GroundFromSpace write the start
 density as exp((R_g − r)/fScaleDepth), which is exp(−h/H) only in units where L = 1 (in the
@@ -115,9 +98,9 @@ from skyref.atmosphere.coefficients import ConstantCoefficient, PowerLawCoeffici
 from skyref.atmosphere.density import ExponentialDensity
 from skyref.atmosphere.models.base import (AERIAL, SKY, SUN, SpectralModel, require, unit_directions,
                                            valid_directions)
-from skyref.atmosphere.models.common import checked_distances
-from skyref.atmosphere.models.hoffman_preetham import observer_coefficients
+from skyref.atmosphere.models.common import checked_distances, observer_coefficients
 from skyref.atmosphere.phase import CornetteShanks, RayleighPhase
+from skyref.atmosphere.arrays import NUMPY
 from skyref.atmosphere.planet import cosine_after, radius_after, rise_after, air_segment
 from skyref.errors import InputError, positive
 
@@ -130,22 +113,39 @@ MIE_G = 0.990                   # the demo's g = −0.990, forward: +0.990 in ph
 DEMO_ESUN, DEMO_EXPOSURE = 20.0, 2.0
 REFERENCE_WAVELENGTH = 550.0    # nm: where the Case's coefficients set the 1/λ⁴ and grey laws
 _FIT = (-0.00287, 0.459, 3.83, -6.80, 5.25)   # scale(): the polynomial in x = 1 − cos θ, rising powers
-_BLOCK = 1 << 16                # rays evaluated at once (memory)
+_RAYS_PER_BLOCK = 1 << 16       # rays evaluated at once (memory)
 
 
 def scale(mu: Any, scale_depth: float = SCALE_DEPTH) -> np.ndarray:
-    """The chapter's scale(cos θ) (dimensionless): the column ∫ρ ds (in units of the thickness, per
-    unit density at the start) toward cos zenith μ, s·exp(−0.00287 + x(0.459 + x(3.83 + x(−6.80 +
-    5.25x)))), x = 1 − μ; fitted for s = 0.25 and R_t = 1.025 R_g."""
+    """The chapter's scale(cos θ) (dimensionless).
+
+    The column ∫ρ ds (in units of the thickness, per unit density at the start) toward cos zenith μ,
+    s·exp(−0.00287 + x(0.459 + x(3.83 + x(−6.80 + 5.25x)))), x = 1 − μ; fitted for s = 0.25 and R_t = 1.025
+    R_g.
+
+    Parameters
+    ----------
+    mu : array_like
+        Cosine of the zenith angle, cos θ.
+    scale_depth : float
+        s = H/L, the prefactor.
+
+    Returns
+    -------
+    numpy.ndarray
+        The column in units of L·ρ, dimensionless, mu's shape.
+    """
     return scale_depth * np.exp(np.polynomial.polynomial.polyval(1.0 - np.asarray(mu, dtype=float), _FIT))
 
 
 @dataclass(frozen=True)
 class ShaderParameters:
-    """The shader's uniforms in SI units: ``ground_radius`` and ``thickness`` (m), ``scale_depth``
-    s = H/thickness, sea-level ``rayleigh`` βR at REFERENCE_WAVELENGTH and grey ``mie`` βM (m⁻¹;
-    the chapter's 4πK_R/λ⁴ and 4πK_M per unit thickness, divided by the thickness) and the Mie
-    ``g`` (phase.py's convention, g > 0 forward)."""
+    """The shader's uniforms in SI units.
+
+    ``ground_radius`` and ``thickness`` (m), ``scale_depth`` s = H/thickness, sea-level ``rayleigh`` βR at
+    REFERENCE_WAVELENGTH and grey ``mie`` βM (m⁻¹; the chapter's 4πK_R/λ⁴ and 4πK_M per unit thickness,
+    divided by the thickness) and the Mie ``g`` (phase.py's convention, g > 0 forward).
+    """
 
     ground_radius: float
     thickness: float
@@ -155,16 +155,51 @@ class ShaderParameters:
     g: float
 
     def scattering(self, wavelengths: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """(βR(λ) = βR·(λ_ref/λ)⁴, βM) (nλ,) m⁻¹: the shader's v3InvWavelength·fKr4PI and fKm4PI."""
+        """(βR(λ) = βR·(λ_ref/λ)⁴, βM) (nλ,) m⁻¹: the shader's v3InvWavelength·fKr4PI and fKm4PI.
+
+        Parameters
+        ----------
+        wavelengths : numpy.ndarray
+            Wavelengths (nm), shape (nλ,).
+
+        Returns
+        -------
+        rayleigh, mie : numpy.ndarray
+            Sea-level scattering coefficients (m⁻¹), shape (nλ,).
+        """
         wavelengths = np.asarray(wavelengths, dtype=float)
         return self.rayleigh * (REFERENCE_WAVELENGTH / wavelengths) ** 4, np.full(wavelengths.shape, self.mie)
 
     def density(self, h: np.ndarray) -> np.ndarray:
-        """ρ(h) = exp(−h/(s·L)) (the shader's fDepth)."""
+        """ρ(h) = exp(−h/(s·L)) (the shader's fDepth).
+
+        Parameters
+        ----------
+        h : numpy.ndarray
+            Altitude (m).
+
+        Returns
+        -------
+        numpy.ndarray
+            ρ, dimensionless.
+        """
         return np.exp(-h / (self.scale_depth * self.thickness))
 
     def column(self, h: np.ndarray, mu: np.ndarray) -> np.ndarray:
-        """C(h, μ) = L·ρ(h)·scale(μ) (m): the scale function's column from altitude h (m) toward cos zenith μ."""
+        """C(h, μ) = L·ρ(h)·scale(μ) (m): the scale function's column from altitude h (m) toward cos zenith μ.
+
+        Parameters
+        ----------
+        h : numpy.ndarray
+            Altitude (m).
+        mu : numpy.ndarray
+            Cosine of the zenith angle.
+
+        Returns
+        -------
+        numpy.ndarray
+            C (m).
+        """
         return self.thickness * self.density(h) * scale(mu, self.scale_depth)
 
 
@@ -180,8 +215,27 @@ def _rayleigh_scale_depth(atmosphere: Any) -> float:
 
 
 def shader_parameters(atmosphere: Any, scale_depth: float | None = None) -> ShaderParameters:
-    """The shader's uniforms for ``atmosphere`` (module docstring, "Mapping"); ``scale_depth`` (H/L)
-    overrides the Rayleigh density's."""
+    """The shader's uniforms for ``atmosphere`` (module docstring, "Mapping").
+
+    ``scale_depth`` (H/L) overrides the Rayleigh density's.
+
+    Parameters
+    ----------
+    atmosphere : Atmosphere
+        The atmosphere.
+    scale_depth : float or None
+        s = H/L, dimensionless; None: from the Rayleigh-phase constituent's density.
+
+    Returns
+    -------
+    ShaderParameters
+        The uniforms, in SI units.
+
+    Raises
+    ------
+    NotCovered
+        If the Rayleigh density is not exponential.
+    """
     coefficients = observer_coefficients(atmosphere, 0.0, np.array([REFERENCE_WAVELENGTH]))
     mie = [(float(beta[0]), phase) for beta, phase in coefficients.scatterers if not isinstance(phase, RayleighPhase)]
     weight = sum(beta for beta, _ in mie)
@@ -192,9 +246,21 @@ def shader_parameters(atmosphere: Any, scale_depth: float | None = None) -> Shad
 
 
 def design_atmosphere(ground_radius: float = 6360e3) -> Atmosphere:
-    """The chapter's design point as an Atmosphere: R_t = 1.025 R_g, one density with H = 0.25 L for
-    Rayleigh (4πK_R/(λ_µm⁴ L), K_R = 0.0025) and grey Mie (4πK_M/L, K_M = 0.0010, Cornette–Shanks
-    g = 0.990 forward), black ground."""
+    """The chapter's design point as an Atmosphere.
+
+    R_t = 1.025 R_g, one density with H = 0.25 L for Rayleigh (4πK_R/(λ_µm⁴ L), K_R = 0.0025) and grey Mie
+    (4πK_M/L, K_M = 0.0010, Cornette–Shanks g = 0.990 forward), black ground.
+
+    Parameters
+    ----------
+    ground_radius : float
+        R_g (m).
+
+    Returns
+    -------
+    Atmosphere
+        The design-point atmosphere.
+    """
     top = OUTER_RATIO * positive("ground_radius", ground_radius)
     thickness = top - ground_radius
     density = ExponentialDensity(SCALE_DEPTH * thickness)
@@ -209,38 +275,57 @@ def design_atmosphere(ground_radius: float = 6360e3) -> Atmosphere:
 
 
 def demo_pixel(radiance: Any, exposure: float = DEMO_EXPOSURE, e_sun: float = DEMO_ESUN) -> np.ndarray:
-    """The demo's displayed value 1 − exp(−exposure·E_sun·L) of rgb radiance L (sr⁻¹ per unit irradiance)."""
+    """The demo's displayed value 1 − exp(−exposure·E_sun·L) of rgb radiance L (sr⁻¹ per unit irradiance).
+
+    Parameters
+    ----------
+    radiance : array_like
+        rgb radiance L (sr⁻¹ per unit irradiance).
+    exposure : float
+        The demo's exposure.
+    e_sun : float
+        The demo's E_sun.
+
+    Returns
+    -------
+    numpy.ndarray
+        The displayed value in [0, 1).
+    """
     return -np.expm1(-exposure * e_sun * np.asarray(radiance, dtype=float))
 
 
 # --- the ray march ------------------------------------------------------------------------------
 
 def _sun_cosine(r0: float, mu: np.ndarray, b: np.ndarray, sun_z: float, t: np.ndarray) -> np.ndarray:
-    """cos of the sun's zenith angle at t (m) along a ray (radius r0 m, cos zenith μ, b = d·sun):
-    (r0·sun_z + t b)/r(t)."""
-    return (r0 * sun_z + t * b) / radius_after(r0, mu, t)
+    """Cos of the sun's zenith angle at t (m) along a ray (radius r0 m, cos zenith μ, b = d·sun).
+
+    (r0·sun_z + t b)/r(t).
+    """
+    return (r0 * sun_z + t * b) / radius_after(NUMPY, r0, mu, t)
 
 
 def _march(p: ShaderParameters, wavelengths: np.ndarray, h0: float, sun: np.ndarray, d: np.ndarray,
            limit: np.ndarray, samples: int) -> tuple[np.ndarray, np.ndarray]:
-    """(view transmittance (n, nλ), radiance (n, nλ) sr⁻¹ per unit irradiance) of unit directions d (n, 3)
-    up to ``limit`` (n,) m (module docstring: sky form or ground form per ray)."""
+    """(view transmittance (n, nλ), radiance (n, nλ) sr⁻¹ per unit irradiance) of unit directions d (n, 3).
+
+    Up to ``limit`` (n,) m (module docstring: sky form or ground form per ray).
+    """
     R, L = p.ground_radius, p.thickness
     r0, mu0, b = R + h0, d[:, 2], d @ sun
-    enter, leave = air_segment(np.full(mu0.shape, h0), mu0, R, L)
+    enter, leave = air_segment(NUMPY, np.full(mu0.shape, h0), mu0, R, L)
     reaches = np.isfinite(enter)
     start = np.where(reaches, enter, 0.0)
     end = np.where(reaches, np.maximum(np.minimum(leave, limit), start), 0.0)
-    h_start, h_end = h0 + rise_after(r0, mu0, start), h0 + rise_after(r0, mu0, end)
-    mu_end = cosine_after(r0, mu0, end)
+    h_start, h_end = h0 + rise_after(NUMPY, r0, mu0, start), h0 + rise_after(NUMPY, r0, mu0, end)
+    mu_end = cosine_after(NUMPY, r0, mu0, end)
     ground = mu_end < 0
     # Sky form: angles along the ray; ground form: frozen at the end, the view looking back (−d).
-    a_start = np.where(ground, -mu_end, cosine_after(r0, mu0, start))
+    a_start = np.where(ground, -mu_end, cosine_after(NUMPY, r0, mu0, start))
     sign = np.where(ground, -1.0, 1.0)
     step = (end - start) / samples
     t = start[:, None] + step[:, None] * (np.arange(samples) + 0.5)                 # (n, k) midpoints
-    h = h0 + rise_after(r0, mu0[:, None], t)
-    a = np.where(ground[:, None], -mu_end[:, None], cosine_after(r0, mu0[:, None], t))
+    h = h0 + rise_after(NUMPY, r0, mu0[:, None], t)
+    a = np.where(ground[:, None], -mu_end[:, None], cosine_after(NUMPY, r0, mu0[:, None], t))
     mu_sun_end = _sun_cosine(r0, mu0, b, sun[2], end)
     mu_sun = np.where(ground[:, None], mu_sun_end[:, None], _sun_cosine(r0, mu0[:, None], b[:, None], sun[2], t))
     start_column = p.column(h_start, a_start)
@@ -258,9 +343,39 @@ def _march(p: ShaderParameters, wavelengths: np.ndarray, h0: float, sun: np.ndar
 
 def single_scattering(p: ShaderParameters, observer_altitude: float, sun: np.ndarray, directions: np.ndarray,
                       wavelengths: np.ndarray, distance: Any = None, samples: int = 2) -> tuple[np.ndarray, np.ndarray]:
-    """(view transmittance (..., nλ), radiance (..., nλ) sr⁻¹ per unit top-of-atmosphere irradiance) along
-    unit ``directions`` (..., 3; NaN rows give NaN) from ``observer_altitude`` (m), ``sun`` the unit vector
-    toward the sun, at ``wavelengths`` (nm); the ray ends at the top, the ground or ``distance`` (m)."""
+    """View transmittance and radiance of the chapter's shaders along each view ray (module docstring).
+
+    The ray ends at the top, the ground or ``distance``. NaN rows give NaN.
+
+    Parameters
+    ----------
+    p : ShaderParameters
+        The shader's uniforms (``shader_parameters``).
+    observer_altitude : float
+        Altitude of the observer above the ground (m).
+    sun : numpy.ndarray
+        Unit vector toward the sun in the observer frame (+Z zenith), shape (3,).
+    directions : numpy.ndarray
+        Unit view vectors in the observer frame, shape (..., 3).
+    wavelengths : numpy.ndarray
+        Wavelengths (nm), shape (nλ,).
+    distance : array_like or None
+        Where the ray ends (m), broadcast to (...); None: no limit.
+    samples : int
+        Midpoint samples per ray (the shaders' nSamples).
+
+    Returns
+    -------
+    transmittance : numpy.ndarray
+        View transmittance, dimensionless, shape (..., nλ).
+    radiance : numpy.ndarray
+        sr⁻¹ per unit top-of-atmosphere irradiance, shape (..., nλ).
+
+    Raises
+    ------
+    InputError
+        If a distance is negative or does not broadcast.
+    """
     shape = directions.shape[:-1]
     limit = np.broadcast_to(np.inf, shape) if distance is None else checked_distances(distance, shape)
     ok = valid_directions(directions) & ~np.isnan(limit)
@@ -268,9 +383,10 @@ def single_scattering(p: ShaderParameters, observer_altitude: float, sun: np.nda
     radiance = np.full(shape + wavelengths.shape, np.nan)
     d, d_limit = directions[ok], limit[ok]
     t_ok, l_ok = np.empty((len(d),) + wavelengths.shape), np.empty((len(d),) + wavelengths.shape)
-    for i in range(0, len(d), _BLOCK):
-        t_ok[i:i + _BLOCK], l_ok[i:i + _BLOCK] = _march(p, wavelengths, float(observer_altitude), sun,
-                                                        d[i:i + _BLOCK], d_limit[i:i + _BLOCK], samples)
+    for i in range(0, len(d), _RAYS_PER_BLOCK):
+        block = slice(i, i + _RAYS_PER_BLOCK)
+        t_ok[block], l_ok[block] = _march(p, wavelengths, float(observer_altitude), sun, d[block], d_limit[block],
+                                          samples)
     transmittance[ok], radiance[ok] = t_ok, l_ok
     return transmittance, radiance
 
@@ -279,8 +395,11 @@ def single_scattering(p: ShaderParameters, observer_altitude: float, sun: np.nda
 
 @dataclass(frozen=True)
 class Oneil2005(SpectralModel):
-    """O'Neil 2005 (module docstring): ``samples`` midpoint samples per ray (the shaders' nSamples = 2);
-    ``scale_depth`` H/L for every Case (None: the Rayleigh density's, the chapter's 0.25 without one)."""
+    """O'Neil 2005 (module docstring).
+
+    ``samples`` midpoint samples per ray (the shaders' nSamples = 2); ``scale_depth`` H/L for every Case
+    (None: the Rayleigh density's, the chapter's 0.25 without one).
+    """
 
     samples: int = 2
     scale_depth: float | None = None
@@ -296,31 +415,72 @@ class Oneil2005(SpectralModel):
     capabilities = frozenset({SKY, AERIAL, SUN})
 
     def __post_init__(self):
+        """Check the settings: ``InputError`` for a sample count < 1 or a non-positive scale depth."""
         if not (isinstance(self.samples, int) and self.samples >= 1):
             raise InputError("samples", self.samples, "must be an integer >= 1")
         if self.scale_depth is not None:
             object.__setattr__(self, "scale_depth", positive("scale_depth", self.scale_depth))
 
     def parameters(self, case: Any) -> ShaderParameters:
-        """The shader's uniforms for ``case.atmosphere``."""
+        """The shader's uniforms for ``case.atmosphere``.
+
+        Parameters
+        ----------
+        case : CaseLike
+            The Case.
+
+        Returns
+        -------
+        ShaderParameters
+            The uniforms (``shader_parameters``).
+        """
         return shader_parameters(case.atmosphere, self.scale_depth)
 
     def spectral(self, case: Any, directions: Any, distance: Any = None) -> tuple[np.ndarray, np.ndarray]:
-        """(view transmittance (..., nλ), radiance (..., nλ) sr⁻¹ per unit irradiance) at case.wavelengths."""
+        """(view transmittance (..., nλ), radiance (..., nλ) sr⁻¹ per unit irradiance) at case.wavelengths.
+
+        Parameters
+        ----------
+        case : CaseLike
+            The Case.
+        directions : array_like
+            Unit view vectors in the observer frame, shape (..., 3).
+        distance : array_like or None
+            Distance to the surface (m), ≥ 0 or inf, broadcast to (...); None for the sky.
+
+        Returns
+        -------
+        transmittance : numpy.ndarray
+            View transmittance, dimensionless, shape (..., nλ) at ``case.wavelengths``.
+        radiance : numpy.ndarray
+            sr⁻¹ per unit irradiance, shape (..., nλ).
+        """
         return single_scattering(self.parameters(case), case.observer_altitude, case.sun_direction,
                                  unit_directions(directions), case.wavelengths, distance, self.samples)
 
     def sun_transmittance(self, case: Any) -> np.ndarray:
-        """(nλ,) exp(−(βR + βM)·C) of the scale function's column C toward the sun from the observer
-        (from space: from where the sun ray enters the atmosphere; 1 where it misses it)."""
+        """Transmittance exp(−(βR + βM)·C) of the scale function's column C toward the sun.
+
+        From the observer (from space: from where the sun ray enters the atmosphere; 1 where it misses it).
+
+        Parameters
+        ----------
+        case : CaseLike
+            The Case.
+
+        Returns
+        -------
+        numpy.ndarray
+            Dimensionless at ``case.wavelengths``, shape (nλ,); > 0 below the horizon (no shadow test).
+        """
         p = self.parameters(case)
         h0, mu = float(case.observer_altitude), float(np.clip(np.sin(case.sun_elevation), -1.0, 1.0))
-        enter, _ = air_segment(np.array(h0), np.array(mu), p.ground_radius, p.thickness)
+        enter, _ = air_segment(NUMPY, np.array(h0), np.array(mu), p.ground_radius, p.thickness)
         rayleigh, mie = p.scattering(case.wavelengths)
         if not np.isfinite(enter):
             return np.ones_like(rayleigh)
-        h = h0 + rise_after(p.ground_radius + h0, mu, enter)
-        column = p.column(h, cosine_after(p.ground_radius + h0, mu, enter))
+        h = h0 + rise_after(NUMPY, p.ground_radius + h0, mu, enter)
+        column = p.column(h, cosine_after(NUMPY, p.ground_radius + h0, mu, enter))
         return np.exp(-column * (rayleigh + mie))
 
 

@@ -119,7 +119,18 @@ SUN_TABLES_FILE = Path(__file__).resolve().parent.parent / "data" / "preetham_su
 # --- the sky ------------------------------------------------------------------------------
 
 def perez_coefficients(turbidity: float) -> np.ndarray:
-    """A…E (dimensionless), shape (3, 5): rows Y, x, y (Preetham et al. 1999, Appendix A)."""
+    """A…E (dimensionless), shape (3, 5): rows Y, x, y (Preetham et al. 1999, Appendix A).
+
+    Parameters
+    ----------
+    turbidity : float
+        Preetham's turbidity T.
+
+    Returns
+    -------
+    numpy.ndarray
+        Shape (3, 5).
+    """
     table = np.array([PEREZ_LUMINANCE, PEREZ_X, PEREZ_Y])
     return table[..., 0] * float(turbidity) + table[..., 1]
 
@@ -129,6 +140,20 @@ def perez(coefficients: np.ndarray, cos_theta: np.ndarray, gamma: np.ndarray) ->
 
     ``coefficients`` are (A, B, C, D, E); ``cos_theta`` ≥ 0 (at cos θ = 0 the first factor is its
     limit 1 for B < 0, as for every T in the covered range); γ in radians.
+
+    Parameters
+    ----------
+    coefficients : numpy.ndarray
+        (A, B, C, D, E), shape (5,).
+    cos_theta : numpy.ndarray
+        Cosine of the view zenith angle, ≥ 0.
+    gamma : numpy.ndarray
+        Angle between the view and the sun (rad).
+
+    Returns
+    -------
+    numpy.ndarray
+        F, dimensionless.
     """
     a, b, c, d, e = coefficients
     cos_theta, gamma = np.asarray(cos_theta, dtype=float), np.asarray(gamma, dtype=float)
@@ -138,22 +163,69 @@ def perez(coefficients: np.ndarray, cos_theta: np.ndarray, gamma: np.ndarray) ->
 
 
 def zenith_luminance(turbidity: float, sun_zenith: float) -> float:
-    """Y_z (cd/m²): 1000 × [(4.0453 T − 4.9710) tan χ − 0.2155 T + 2.4192] kcd/m²,
-    χ = (4/9 − T/120)(π − 2θ_s) (Preetham et al. 1999, Appendix A)."""
+    """Zenith luminance Y_z (cd/m²) (Preetham et al. 1999, Appendix A).
+
+    1000 × [(4.0453 T − 4.9710) tan χ − 0.2155 T + 2.4192] kcd/m², χ = (4/9 − T/120)(π − 2θ_s) (Preetham et
+    al. 1999, Appendix A).
+
+    Parameters
+    ----------
+    turbidity : float
+        Preetham's turbidity T.
+    sun_zenith : float
+        The sun's zenith angle θ_s (rad).
+
+    Returns
+    -------
+    float
+        Y_z (cd/m²).
+    """
     t = float(turbidity)
     chi = (4.0 / 9.0 - t / 120.0) * (np.pi - 2.0 * float(sun_zenith))
     return 1000.0 * ((4.0453 * t - 4.9710) * np.tan(chi) - 0.2155 * t + 2.4192)
 
 
 def zenith_chromaticity(turbidity: float, sun_zenith: float) -> tuple[float, float]:
-    """(x_z, y_z), CIE 1931: [T², T, 1]·M·[θ_s³, θ_s², θ_s, 1]ᵀ (Preetham et al. 1999, Appendix A)."""
+    """(x_z, y_z), CIE 1931: [T², T, 1]·M·[θ_s³, θ_s², θ_s, 1]ᵀ (Preetham et al. 1999, Appendix A).
+
+    Parameters
+    ----------
+    turbidity : float
+        Preetham's turbidity T.
+    sun_zenith : float
+        The sun's zenith angle θ_s (rad).
+
+    Returns
+    -------
+    x_z, y_z : float
+        CIE 1931 chromaticity, dimensionless.
+    """
     t, s = float(turbidity), float(sun_zenith)
     turbidities, angles = np.array([t * t, t, 1.0]), np.array([s ** 3, s ** 2, s, 1.0])
     return (float(turbidities @ np.array(ZENITH_X) @ angles), float(turbidities @ np.array(ZENITH_Y) @ angles))
 
 
 def sky_xyY(turbidity: float, sun_zenith: float, cos_theta: np.ndarray, gamma: np.ndarray):
-    """(x, y, Y) of the sky, Y in cd/m²: each zenith value × F(θ, γ)/F(0, θ_s)."""
+    """(x, y, Y) of the sky, Y in cd/m²: each zenith value × F(θ, γ)/F(0, θ_s).
+
+    Parameters
+    ----------
+    turbidity : float
+        Preetham's turbidity T.
+    sun_zenith : float
+        The sun's zenith angle θ_s (rad).
+    cos_theta : numpy.ndarray
+        Cosine of the view zenith angle, ≥ 0.
+    gamma : numpy.ndarray
+        Angle between the view and the sun (rad).
+
+    Returns
+    -------
+    x, y : numpy.ndarray
+        CIE 1931 chromaticity.
+    Y : numpy.ndarray
+        Luminance (cd/m²).
+    """
     coefficients = perez_coefficients(turbidity)
     x_z, y_z = zenith_chromaticity(turbidity, sun_zenith)
     zenith = (zenith_luminance(turbidity, sun_zenith), x_z, y_z)
@@ -165,10 +237,22 @@ def sky_xyY(turbidity: float, sun_zenith: float, cos_theta: np.ndarray, gamma: n
 # --- spectra from chromaticity (rgb mode) -------------------------------------------------
 
 def daylight_m1_m2(x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """M1, M2 of the CIE daylight basis for chromaticity (x, y), unrounded (CIE 15:2004 §3.1;
-    Preetham et al. 1999 use the same formulae):
+    """M1, M2 of the CIE daylight basis for chromaticity (x, y), unrounded.
+
+    CIE 15:2004 §3.1 (Preetham et al. 1999 use the same formulae):
     M1 = (−1.3515 − 1.7703x + 5.9114y)/M, M2 = (0.0300 − 31.4424x + 30.0717y)/M,
-    M = 0.0241 + 0.2562x − 0.7341y."""
+    M = 0.0241 + 0.2562x − 0.7341y.
+
+    Parameters
+    ----------
+    x, y : numpy.ndarray
+        CIE 1931 chromaticity, dimensionless.
+
+    Returns
+    -------
+    m1, m2 : numpy.ndarray
+        Dimensionless, the arguments' broadcast shape.
+    """
     x, y = np.asarray(x, dtype=float), np.asarray(y, dtype=float)
     m = 0.0241 + 0.2562 * x - 0.7341 * y
     return (-1.3515 - 1.7703 * x + 5.9114 * y) / m, (0.0300 - 31.4424 * x + 30.0717 * y) / m
@@ -176,8 +260,10 @@ def daylight_m1_m2(x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray
 
 @cache
 def _daylight_basis() -> tuple[np.ndarray, np.ndarray]:
-    """S0, S1, S2 (relative, shape (3, m)) on their 5 nm wavelengths (nm, 300–830): colour-science's
-    CIE daylight basis (CIE 15:2004 Table T.2), interpolated linearly between rows."""
+    """S0, S1, S2 (relative, shape (3, m)) on their 5 nm wavelengths (nm, 300–830).
+
+    colour-science's CIE daylight basis (CIE 15:2004 Table T.2), interpolated linearly between rows.
+    """
     from colour.colorimetry import SDS_BASIS_FUNCTIONS_CIE_ILLUMINANT_D_SERIES as basis
 
     wavelengths = np.array(basis["S0"].wavelengths, dtype=float)
@@ -186,8 +272,10 @@ def _daylight_basis() -> tuple[np.ndarray, np.ndarray]:
 
 
 def _interval_means(table_x: np.ndarray, table_y: np.ndarray, low, high) -> np.ndarray:
-    """Means over [low, high] of the linear interpolants of the rows of ``table_y`` (k, m) on
-    ``table_x`` (m,), exactly; shape (k, n). The intervals must lie inside the table."""
+    """Means over [low, high] of the linear interpolants of the rows of ``table_y`` (k, m) on ``table_x`` (m,), exactly.
+
+    Shape (k, n). The intervals must lie inside the table.
+    """
     low, high = np.asarray(low, dtype=float), np.asarray(high, dtype=float)
     if np.any(low < table_x[0]) or np.any(high > table_x[-1]) or np.any(high <= low):
         raise InputError("wavelength", (float(np.min(low)), float(np.max(high))),
@@ -206,19 +294,34 @@ def _interval_means(table_x: np.ndarray, table_y: np.ndarray, low, high) -> np.n
 
 @cache
 def _basis_luminance_weights() -> np.ndarray:
-    """∫S_i ȳ dλ (nm) for S0, S1, S2 over 360–830 nm, shape (3,): band sums on the 5 nm
-    spectral grid, the same colour matching as ``spectrum.luminance``."""
+    """∫S_i ȳ dλ (nm) for S0, S1, S2 over 360–830 nm, shape (3,).
+
+    Band sums on the 5 nm spectral grid, the same colour matching as ``spectrum.luminance``.
+    """
     edges = band_edges(SPECTRAL_WAVELENGTHS)
     means = _interval_means(*_daylight_basis(), edges[:-1], edges[1:])
     return cie_xyz(means, SPECTRAL_WAVELENGTHS)[:, 1]
 
 
 def daylight_spectral_radiance(x, y, luminance, band_low_nm, band_high_nm) -> np.ndarray:
-    """L(λ) = k·(S0 + M1 S1 + M2 S2) (W m⁻² sr⁻¹ nm⁻¹), averaged over the bands
-    [band_low_nm, band_high_nm] (n,), shape broadcast(x, y, luminance) + (n,).
+    """CIE daylight spectral radiance L(λ) = k·(S0 + M1 S1 + M2 S2), averaged over bands.
 
-    M1, M2 from (x, y) (``daylight_m1_m2``); k is chosen so that K_m ∫L ȳ dλ (over 360–830 nm)
-    equals ``luminance`` (cd/m²). Far from the daylight locus the spectrum can go negative.
+    M1, M2 from (x, y) (``daylight_m1_m2``); k is chosen so that K_m ∫L ȳ dλ (over 360–830 nm) equals
+    ``luminance``. Far from the daylight locus the spectrum can go negative.
+
+    Parameters
+    ----------
+    x, y : array_like
+        CIE 1931 chromaticity, dimensionless.
+    luminance : array_like
+        Luminance (cd/m²).
+    band_low_nm, band_high_nm : array_like
+        Band edges (nm), shape (n,).
+
+    Returns
+    -------
+    numpy.ndarray
+        L (W m⁻² sr⁻¹ nm⁻¹), shape broadcast(x, y, luminance) + (n,).
     """
     m1, m2 = daylight_m1_m2(x, y)
     means = _interval_means(*_daylight_basis(), band_low_nm, band_high_nm)
@@ -229,8 +332,10 @@ def daylight_spectral_radiance(x, y, luminance, band_low_nm, band_high_nm) -> np
 
 @cache
 def _rgb_bands(wavelengths: tuple[float, ...]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(band lows, band highs, G173 irradiance means (W m⁻² nm⁻¹)) of RGB_BAND_NM bands centred on
-    each wavelength; ``solar_irradiance`` of centres (λ − b, λ, λ + b) has the middle band λ ± b/2."""
+    """(band lows, band highs, G173 irradiance means (W m⁻² nm⁻¹)) of RGB_BAND_NM bands centred on each wavelength.
+
+    ``solar_irradiance`` of centres (λ − b, λ, λ + b) has the middle band λ ± b/2.
+    """
     centres = np.array(wavelengths)
     half = 0.5 * RGB_BAND_NM
     irradiance = np.array([solar_irradiance([c - RGB_BAND_NM, c, c + RGB_BAND_NM])[1] for c in centres])
@@ -240,14 +345,37 @@ def _rgb_bands(wavelengths: tuple[float, ...]) -> tuple[np.ndarray, np.ndarray, 
 # --- the sun ------------------------------------------------------------------------------
 
 def relative_air_mass(sun_zenith: float) -> float:
-    """m = 1/(cos θ_s + 0.15 (93.885 − θ_s[°])^−1.253) (Kasten 1966), as in Preetham et al. 1999."""
+    """m = 1/(cos θ_s + 0.15 (93.885 − θ_s[°])^−1.253) (Kasten 1966), as in Preetham et al. 1999.
+
+    Parameters
+    ----------
+    sun_zenith : float
+        The sun's zenith angle θ_s (rad).
+
+    Returns
+    -------
+    float
+        m, dimensionless.
+    """
     zenith = float(sun_zenith)
     return 1.0 / (np.cos(zenith) + 0.15 * (93.885 - np.degrees(zenith)) ** -1.253)
 
 
 def angstrom_beta(turbidity: float) -> float:
-    """β = 0.04608365822050 T − 0.04586025928522, Ångström's turbidity coefficient (Preetham's
-    reference code; the paper prints 0.04608 T − 0.04586)."""
+    """Ångström's turbidity coefficient β = 0.04608365822050 T − 0.04586025928522.
+
+    Preetham's reference code; the paper prints 0.04608 T − 0.04586.
+
+    Parameters
+    ----------
+    turbidity : float
+        Preetham's turbidity T, dimensionless.
+
+    Returns
+    -------
+    float
+        β, dimensionless.
+    """
     return 0.04608365822050 * float(turbidity) - 0.04586025928522
 
 
@@ -271,10 +399,9 @@ def _absorption(name: str, wavelength_nm: np.ndarray) -> np.ndarray:
 
 def sun_spectral_transmittance(wavelength_nm, turbidity: float, sun_zenith: float,
                                ozone_cm: float = OZONE_CM, water_cm: float = WATER_VAPOUR_CM) -> np.ndarray:
-    """τ(λ) = τ_R τ_a τ_o τ_g τ_wa of the direct sun at the ground (Preetham et al. 1999, sunlight
-    appendix, after Iqbal 1983), at the wavelengths ``wavelength_nm``.
+    """Transmittance τ(λ) = τ_R τ_a τ_o τ_g τ_wa of the direct sun at the ground.
 
-    With λ in µm:
+    Preetham et al. 1999, sunlight appendix, after Iqbal 1983. With λ in µm:
 
     τ_R  = exp(−0.008735 λ^−4.08 m)                      Rayleigh
     τ_a  = exp(−β λ^−α m), α = 1.3, β from T               aerosol (Ångström)
@@ -283,6 +410,24 @@ def sun_spectral_transmittance(wavelength_nm, turbidity: float, sun_zenith: floa
     τ_wa = exp(−0.2385 k_wa w m/(1 + 20.07 k_wa w m)^0.45), w = water_cm   water vapour
 
     with m = ``relative_air_mass(sun_zenith)``.
+
+    Parameters
+    ----------
+    wavelength_nm : array_like
+        Wavelengths (nm).
+    turbidity : float
+        Preetham's turbidity T.
+    sun_zenith : float
+        The sun's zenith angle (rad).
+    ozone_cm : float
+        Ozone column l (cm at STP).
+    water_cm : float
+        Precipitable water w (cm).
+
+    Returns
+    -------
+    numpy.ndarray
+        τ, dimensionless in [0, 1], the shape of ``wavelength_nm``.
     """
     wavelength_nm = np.asarray(wavelength_nm, dtype=float)
     m = relative_air_mass(sun_zenith)
@@ -297,9 +442,25 @@ def sun_spectral_transmittance(wavelength_nm, turbidity: float, sun_zenith: floa
 
 
 def sun_band_transmittance(edges_nm, turbidity: float, sun_zenith: float) -> np.ndarray:
-    """Means of ``sun_spectral_transmittance`` over the bands between consecutive ``edges_nm``
-    (n + 1,), shape (n,): trapezoid on 0.1 nm nodes that include the edges and the table rows
-    (the O2 and H2O bands are narrower than a 5 nm band)."""
+    """Means of ``sun_spectral_transmittance`` over the bands between consecutive ``edges_nm`` (n + 1,), shape (n,).
+
+    Trapezoid on 0.1 nm nodes that include the edges and the table rows (the O2 and H2O bands are narrower
+    than a 5 nm band).
+
+    Parameters
+    ----------
+    edges_nm : array_like
+        Band edges (nm), shape (n + 1,).
+    turbidity : float
+        Preetham's turbidity T.
+    sun_zenith : float
+        The sun's zenith angle θ_s (rad).
+
+    Returns
+    -------
+    numpy.ndarray
+        Dimensionless in [0, 1], shape (n,).
+    """
     edges = np.asarray(edges_nm, dtype=float)
     table_nodes = np.concatenate([w for w, _ in _sun_tables().values()])
     nodes = np.union1d(np.union1d(edges, np.arange(edges[0], edges[-1], 0.1)),
@@ -335,8 +496,23 @@ class Preetham:
     capabilities: frozenset[str] = frozenset({SKY, SUN})
 
     def turbidity(self, case: Any) -> float:
-        """Preetham's T for the Case (``turbidity.turbidity`` from the ground), or NotCovered when the
-        model does not describe the Case."""
+        """Preetham's T for the Case (``turbidity.turbidity`` from the ground).
+
+        Parameters
+        ----------
+        case : CaseLike
+            The Case.
+
+        Returns
+        -------
+        float
+            T, dimensionless.
+
+        Raises
+        ------
+        NotCovered
+            When the model does not describe the Case.
+        """
         require(self.name, case.sun_elevation >= 0.0,
                 f"sun {np.degrees(case.sun_elevation):.3g}° below the horizon (the model is a daylight fit)")
         require(self.name, case.observer_altitude <= MAX_OBSERVER_ALTITUDE,
@@ -356,7 +532,27 @@ class Preetham:
         return turbidity
 
     def sky_xyY(self, case: Any, directions: np.ndarray):
-        """(x, y, Y (cd/m²)) per direction (..., 3); NaN below the horizon and for NaN directions."""
+        """(x, y, Y (cd/m²)) per direction (..., 3); NaN below the horizon and for NaN directions.
+
+        Parameters
+        ----------
+        case : CaseLike
+            The Case.
+        directions : array_like
+            Unit view vectors in the observer frame, shape (..., 3).
+
+        Returns
+        -------
+        x, y : numpy.ndarray
+            CIE 1931 chromaticity, shape (...).
+        Y : numpy.ndarray
+            Luminance (cd/m²), shape (...).
+
+        Raises
+        ------
+        NotCovered
+            When the model does not describe the Case.
+        """
         turbidity = self.turbidity(case)
         directions = unit_directions(directions)
         sun = case.sun_direction
@@ -366,7 +562,25 @@ class Preetham:
         return sky_xyY(turbidity, 0.5 * np.pi - case.sun_elevation, cos_theta, gamma)
 
     def sky_radiance(self, case: Any, directions: np.ndarray) -> np.ndarray:
-        """Radiance (..., 3) in the Case's mode units (DESIGN.md, "Radiometry and units")."""
+        """Radiance (..., 3) in the Case's mode units (the README, "Radiometry").
+
+        Parameters
+        ----------
+        case : CaseLike
+            The Case.
+        directions : array_like
+            Unit view vectors in the observer frame, shape (..., 3).
+
+        Returns
+        -------
+        numpy.ndarray
+            Radiance in the mode's units, shape (..., 3).
+
+        Raises
+        ------
+        NotCovered
+            When the model does not describe the Case.
+        """
         x, y, Y = self.sky_xyY(case, directions)
         if case.mode == "spectral":
             xyz = np.stack([x / y * Y, Y, (1.0 - x - y) / y * Y], axis=-1) / K_M
@@ -375,8 +589,25 @@ class Preetham:
         return daylight_spectral_radiance(x, y, Y, low, high) / irradiance
 
     def sun_transmittance(self, case: Any) -> np.ndarray:
-        """(nλ,) transmittance of direct sunlight at ``case.wavelengths``: at the wavelengths in rgb
-        mode, means over the spectral bands in spectral mode."""
+        """(nλ,) transmittance of direct sunlight at ``case.wavelengths``.
+
+        At the wavelengths in rgb mode, means over the spectral bands in spectral mode.
+
+        Parameters
+        ----------
+        case : CaseLike
+            The Case.
+
+        Returns
+        -------
+        numpy.ndarray
+            Dimensionless in [0, 1], shape (nλ,).
+
+        Raises
+        ------
+        NotCovered
+            When the model does not describe the Case.
+        """
         turbidity = self.turbidity(case)
         zenith = 0.5 * np.pi - case.sun_elevation
         if case.mode == "rgb":

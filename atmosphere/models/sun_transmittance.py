@@ -25,14 +25,9 @@ at ``case.wavelengths`` for the sun at zenith angle z = 90° − ``case.sun_elev
   practice: Komhyr 1980, WMO Global Ozone Research and Monitoring Project Report No. 6). Valid
   below the horizon; T = 0 where the ray toward the sun hits the ground, as the exact one.
 
-Measured against the exact transmittance (earth-bruneton, 680/550/440 nm; tests in
-``tests/atmosphere/models/test_sun_transmittance.py``): Beer–Lambert is exact at the zenith and
-−1.6/−3.9/−5.4 % at 10°, T → 0 at the horizon; Kasten–Young is −0.5/−1.5/−0.9 % at 10° and
-−9/−52/−35 % at the horizon from 2 m (37.9 air masses for every constituent, where this atmosphere
-has 35.4 for Rayleigh, 91 for the 1.2 km aerosol and 11.6 for the ozone layer); Chapman is within
-+0.1 % above 20° and +0.4/+1.2/+0.9 % at the horizon, mostly from the ozone shell (its air mass 2.5 %
-short at the horizon from 2 m, 9 % from 10 km, where T at 550 nm is +5 %): the exponential
-constituents alone are within 1.1/x in optical depth.
+Their measured errors against the exact transmittance (zenith to horizon, earth-bruneton):
+``benchmarks/README.md``, "Model tables: build times and accuracy" (pinned by
+``tests/atmosphere/models/test_sun_transmittance.py``).
 
 All three need an observer inside the atmosphere (the vertical column is measured from it).
 Refraction is ignored by the exact references they are scored against
@@ -66,31 +61,84 @@ SHELL_NODES = 4001
 
 
 def vertical_depths(atmosphere: Any, wavelengths: np.ndarray, h0: float) -> np.ndarray:
-    """τ_v,c(λ), shape (constituents, nλ): each constituent's optical depth straight up from altitude
-    h0 (m) to the top, βex,c(λ)·∫_{h0}^{top} ρ_c dh (exact quadrature, ``optical_depth.column``)."""
+    """Vertical optical depths τ_v,c(λ) of the constituents above the observer.
+
+    Each constituent's optical depth straight up from altitude h0 (m) to the top, βex,c(λ)·∫_{h0}^{top} ρ_c dh
+    (exact quadrature, ``optical_depth.column``).
+
+    Parameters
+    ----------
+    atmosphere : Atmosphere
+        The atmosphere.
+    wavelengths : numpy.ndarray
+        Wavelengths (nm), shape (nλ,).
+    h0 : float
+        The observer's altitude (m).
+
+    Returns
+    -------
+    numpy.ndarray
+        τ_v,c, dimensionless, shape (constituents, nλ).
+    """
     height = atmosphere.thickness - h0
     return np.array([column(c.density, h0, 1.0, height, atmosphere.ground_radius)[0] * c.extinction(wavelengths)
                      for c in atmosphere.constituents]).reshape(len(atmosphere.constituents), len(wavelengths))
 
 
 def flat_air_mass(cos_z: float) -> float:
-    """m = 1/cos z of a plane-parallel atmosphere (inf at the horizon, cos z = 0)."""
+    """m = 1/cos z of a plane-parallel atmosphere (inf at the horizon, cos z = 0).
+
+    Parameters
+    ----------
+    cos_z : float
+        Cosine of the sun's zenith angle.
+
+    Returns
+    -------
+    float
+        m, dimensionless.
+    """
     return np.inf if cos_z == 0.0 else 1.0 / cos_z
 
 
 def kasten_young_air_mass(zenith: float) -> float:
-    """m = 1/(cos z + 0.50572·(96.07995 − z[°])^−1.6364) (Kasten & Young 1989); z in rad, ≤ 90°."""
+    """m = 1/(cos z + 0.50572·(96.07995 − z[°])^−1.6364) (Kasten & Young 1989); z in rad, ≤ 90°.
+
+    Parameters
+    ----------
+    zenith : float
+        The sun's zenith angle z (rad), ≤ π/2.
+
+    Returns
+    -------
+    float
+        m, dimensionless.
+    """
     return 1.0 / (np.cos(zenith) + 0.50572 * (96.07995 - np.degrees(zenith)) ** -1.6364)
 
 
 def chapman_function(x: float, cos_z: float) -> float:
-    """Ch(x, z): slant column / vertical column above a point of an exponential atmosphere extending to
-    infinity, x = r/H (point radius over scale height), for a ray that does not hit the ground.
+    """The Chapman function Ch(x, z).
+
+    Slant column / vertical column above a point of an exponential atmosphere extending to infinity, x = r/H
+    (point radius over scale height), for a ray that does not hit the ground.
 
     z ≤ 90°: Ch ≈ sqrt(πx/2)·exp(y²)·erfc(y), y = sqrt(x/2)·cos z (Chapman 1931's asymptotic form for
     large x). z > 90°: Ch(x, z) = 2·exp(x − x_t)·Ch(x_t, 90°) − Ch(x, 180° − z), x_t = x·sin z the tangent
     point's (the reflection identity, e.g. Huestis 2001). Relative error about −1/x near the zenith and
     −3/(8x) at the horizon (−1.3e-3 and −4.7e-4 for x = 795, Rayleigh on Earth; tested against quadrature).
+
+    Parameters
+    ----------
+    x : float
+        r/H, dimensionless.
+    cos_z : float
+        Cosine of the ray's zenith angle z.
+
+    Returns
+    -------
+    float
+        Ch, dimensionless.
     """
     def upper(x_, cos_):
         return np.sqrt(0.5 * np.pi * x_) * erfcx(np.sqrt(0.5 * x_) * cos_)
@@ -104,7 +152,22 @@ def chapman_function(x: float, cos_z: float) -> float:
 
 
 def column_weighted_altitude(profile: Any, h0: float, top: float) -> float:
-    """h̄ = ∫ h ρ dh / ∫ ρ dh over [h0, top] (m): trapezoid on SHELL_NODES nodes and the breakpoints."""
+    """h̄ = ∫ h ρ dh / ∫ ρ dh over [h0, top] (m): trapezoid on SHELL_NODES nodes and the breakpoints.
+
+    Parameters
+    ----------
+    profile : DensityProfile
+        The density profile.
+    h0 : float
+        Lower bound (m).
+    top : float
+        Upper bound (m).
+
+    Returns
+    -------
+    float
+        h̄ (m).
+    """
     nodes = np.union1d(np.linspace(h0, top, SHELL_NODES), [b for b in profile.breakpoints if h0 < b < top])
     density = profile(nodes)
     mass = np.trapezoid(density, nodes)
@@ -112,8 +175,24 @@ def column_weighted_altitude(profile: Any, h0: float, top: float) -> float:
 
 
 def shell_air_mass(r0: float, shell_radius: float, cos_z: float) -> float:
-    """m = 1/cos z_s of a thin shell of radius ``shell_radius`` ≥ r0 (m) crossed by a ray from radius
-    r0 at zenith angle z: sin z_s = r0 sin z/shell_radius (Komhyr 1980's ozone air mass)."""
+    """Air mass m = 1/cos z_s of a thin shell crossed by a ray (Komhyr 1980's ozone air mass).
+
+    sin z_s = r0 sin z/shell_radius.
+
+    Parameters
+    ----------
+    r0 : float
+        Radius of the ray's start (m).
+    shell_radius : float
+        Radius of the shell (m), ≥ r0.
+    cos_z : float
+        Cosine of the ray's zenith angle z at r0.
+
+    Returns
+    -------
+    float
+        m, dimensionless, ≥ 1.
+    """
     sin_shell = r0 * np.sqrt((1.0 - cos_z) * (1.0 + cos_z)) / shell_radius
     return 1.0 / np.sqrt((1.0 - sin_shell) * (1.0 + sin_shell))
 
@@ -129,8 +208,11 @@ def _chapman_air_mass(atmosphere: Any, constituent: Any, h0: float, cos_z: float
 
 @dataclass(frozen=True)
 class AirMassModel:
-    """A SUN-only model T = exp(−Σ_c m_c τ_v,c) with ``air_masses(case)`` → m_c per constituent, or
-    None where no direct sunlight arrives (T = 0: the ground hides the sun, a flat earth's horizon)."""
+    """A SUN-only model T = exp(−Σ_c m_c τ_v,c) with ``air_masses(case)`` → m_c per constituent.
+
+    ``air_masses`` returns None where no direct sunlight arrives (T = 0: the ground hides the sun, a flat
+    earth's horizon).
+    """
 
     name: str
     description: str
@@ -138,7 +220,23 @@ class AirMassModel:
     capabilities: frozenset[str] = frozenset({SUN})
 
     def sun_transmittance(self, case: Any) -> np.ndarray:
-        """(nλ,) transmittance of direct sunlight from the top of the atmosphere to the observer."""
+        """(nλ,) transmittance of direct sunlight from the top of the atmosphere to the observer.
+
+        Parameters
+        ----------
+        case : CaseLike
+            The Case.
+
+        Returns
+        -------
+        numpy.ndarray
+            Dimensionless in [0, 1], shape (nλ,).
+
+        Raises
+        ------
+        NotCovered
+            Where the air mass is undefined (e.g. below the horizon) or the observer is above the atmosphere.
+        """
         require(self.name, case.observer_altitude < case.atmosphere.thickness,
                 f"observer at {case.observer_altitude:g} m is above the top of the atmosphere")
         depths = vertical_depths(case.atmosphere, case.wavelengths, case.observer_altitude)

@@ -29,7 +29,22 @@ def tables_folder() -> Path:
 
 
 def table_key(model: str, atmosphere: Atmosphere, settings: dict[str, Any]) -> str:
-    """Hex SHA-256 of what determines a model's tables."""
+    """Hex SHA-256 of what determines a model's tables.
+
+    Parameters
+    ----------
+    model : str
+        The model's name.
+    atmosphere : Atmosphere
+        The atmosphere.
+    settings : dict
+        The model's settings that shape its tables.
+
+    Returns
+    -------
+    str
+        64 hex digits.
+    """
     content = {"format": FORMAT, "model": model, "atmosphere": atmosphere.to_dict(), "settings": settings}
     return hashlib.sha256(json.dumps(content, sort_keys=True, default=str).encode()).hexdigest()
 
@@ -38,7 +53,24 @@ def cached_tables(model: str, atmosphere: Atmosphere, settings: dict[str, Any],
                   build: Callable[[], dict[str, np.ndarray]]) -> dict[str, np.ndarray]:
     """The tables ``build()`` returns (name → array), read from the cache when present.
 
-    An unreadable cache file (truncated by hand, another numpy) is rebuilt, not trusted."""
+    An unreadable cache file (truncated by hand, another numpy) is rebuilt, not trusted.
+
+    Parameters
+    ----------
+    model : str
+        The model's name (the file's prefix).
+    atmosphere : Atmosphere
+        The atmosphere.
+    settings : dict
+        The model's settings that shape its tables.
+    build : callable
+        Builds the tables when the cache has none.
+
+    Returns
+    -------
+    dict of str to numpy.ndarray
+        The tables.
+    """
     folder = tables_folder()
     path = folder / f"{model}-{table_key(model, atmosphere, settings)[:24]}.npz"
     if path.is_file():

@@ -34,8 +34,21 @@ EQUIVALENT = "its equivalent (tau_m + tau_h)/tau_m at 550 nm"
 
 
 def scatterers(atmosphere: Any) -> tuple[tuple, tuple]:
-    """(molecular, haze) constituents: those with a Rayleigh phase, and the other scattering
-    ones (with a phase that is not Rayleigh)."""
+    """The (molecular, haze) constituents of an atmosphere.
+
+    Molecular: those with a Rayleigh phase; haze: the other scattering ones (with a phase that is not
+    Rayleigh).
+
+    Parameters
+    ----------
+    atmosphere : Atmosphere
+        The atmosphere.
+
+    Returns
+    -------
+    molecular, haze : tuple of Constituent
+        The constituents of each kind.
+    """
     molecular = tuple(c for c in atmosphere.constituents if isinstance(c.phase, RayleighPhase))
     haze = tuple(c for c in atmosphere.constituents
                  if c.phase is not None and not isinstance(c.phase, RayleighPhase))
@@ -43,9 +56,24 @@ def scatterers(atmosphere: Any) -> tuple[tuple, tuple]:
 
 
 def vertical_depths_550(atmosphere: Any, altitude: float = 0.0) -> tuple[float, float]:
-    """(τ_m, τ_h): vertical optical depths at 550 nm, from ``altitude`` (m) to the top of the
-    atmosphere, of the molecular constituents and of the haze (``scatterers``), each their
-    extinction (absorption included); absorption-only constituents (ozone) count in neither."""
+    """Vertical optical depths (τ_m, τ_h) at 550 nm of the molecular constituents and the haze.
+
+    Vertical optical depths at 550 nm, from ``altitude`` (m) to the top of the atmosphere, of the molecular
+    constituents and of the haze (``scatterers``), each their extinction (absorption included);
+    absorption-only constituents (ozone) count in neither.
+
+    Parameters
+    ----------
+    atmosphere : Atmosphere
+        The atmosphere.
+    altitude : float
+        Base of the columns (m).
+
+    Returns
+    -------
+    tau_m, tau_h : float
+        Dimensionless.
+    """
     def depth(constituents: tuple) -> float:
         if not constituents:
             return 0.0
@@ -58,14 +86,37 @@ def vertical_depths_550(atmosphere: Any, altitude: float = 0.0) -> tuple[float, 
 
 
 def aerosol_turbidities(atmosphere: Any) -> tuple[float, ...]:
-    """The distinct T of the atmosphere's haze constituents that are ``TurbidityAerosol``, sorted."""
+    """The distinct T of the atmosphere's haze constituents that are ``TurbidityAerosol``, sorted.
+
+    Parameters
+    ----------
+    atmosphere : Atmosphere
+        The atmosphere.
+
+    Returns
+    -------
+    tuple of float
+        T values, dimensionless.
+    """
     return tuple(sorted({c.scattering.turbidity for c in scatterers(atmosphere)[1]
                          if isinstance(c.scattering, TurbidityAerosol)}))
 
 
 def given_turbidity(atmosphere: Any) -> float | None:
-    """The T of the atmosphere's turbidity aerosol(s) when they are its only haze and have one
-    distinct T; otherwise None (no turbidity aerosol, other haze too, or several T)."""
+    """The T of the atmosphere's turbidity aerosol(s) when they are its only haze and have one distinct T.
+
+    Otherwise None (no turbidity aerosol, other haze too, or several T).
+
+    Parameters
+    ----------
+    atmosphere : Atmosphere
+        The atmosphere.
+
+    Returns
+    -------
+    float or None
+        T, dimensionless.
+    """
     haze = scatterers(atmosphere)[1]
     turbidities = aerosol_turbidities(atmosphere)
     if len(turbidities) == 1 and all(isinstance(c.scattering, TurbidityAerosol) for c in haze):
@@ -74,9 +125,27 @@ def given_turbidity(atmosphere: Any) -> float | None:
 
 
 def equivalent_turbidity(atmosphere: Any, altitude: float = 0.0) -> float:
-    """T = (τ_m + τ_h)/τ_m at 550 nm (Preetham et al. 1999's definition of turbidity) of the
-    columns above ``altitude`` (m), see ``vertical_depths_550``; InputError if the atmosphere
-    has no molecular scattering there."""
+    """Turbidity T = (τ_m + τ_h)/τ_m at 550 nm (Preetham et al. 1999's definition).
+
+    Of the columns above ``altitude``, see ``vertical_depths_550``.
+
+    Parameters
+    ----------
+    atmosphere : Atmosphere
+        The atmosphere.
+    altitude : float
+        Altitude of the columns' base (m).
+
+    Returns
+    -------
+    float
+        T, dimensionless, ≥ 1.
+
+    Raises
+    ------
+    InputError
+        If the atmosphere has no molecular scattering there.
+    """
     molecular, haze = vertical_depths_550(atmosphere, altitude)
     if molecular <= 0.0:
         raise InputError("atmosphere", getattr(atmosphere, "name", atmosphere), "has no Rayleigh constituent")
@@ -84,8 +153,30 @@ def equivalent_turbidity(atmosphere: Any, altitude: float = 0.0) -> float:
 
 
 def turbidity(atmosphere: Any, altitude: float = 0.0) -> tuple[float, str]:
-    """(T, source): ``given_turbidity`` if the atmosphere has one (source ``GIVEN``), otherwise
-    ``equivalent_turbidity`` of the columns above ``altitude`` (m) (source ``EQUIVALENT``)."""
+    """The atmosphere's turbidity T and where it comes from.
+
+    ``given_turbidity`` if the atmosphere has one (source ``GIVEN``), otherwise ``equivalent_turbidity`` of
+    the columns above ``altitude`` (m) (source ``EQUIVALENT``).
+
+    Parameters
+    ----------
+    atmosphere : Atmosphere
+        The atmosphere.
+    altitude : float
+        Base of the columns (m), for the equivalent turbidity.
+
+    Returns
+    -------
+    T : float
+        Dimensionless.
+    source : str
+        ``GIVEN`` or ``EQUIVALENT``.
+
+    Raises
+    ------
+    InputError
+        If T must be computed and the atmosphere has no molecular scattering.
+    """
     given = given_turbidity(atmosphere)
     if given is not None:
         return given, GIVEN

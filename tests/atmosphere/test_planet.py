@@ -185,3 +185,29 @@ def test_bad_input_names_the_field(call, field):
     with pytest.raises(InputError) as error:
         call()
     assert error.value.field == field
+
+
+def _stacked(value) -> np.ndarray:
+    """A kernel's result (an array or a tuple of arrays, numpy or Dr.Jit) as one numpy array."""
+    return np.stack([np.asarray(x) for x in value]) if isinstance(value, tuple) else np.asarray(value)
+
+
+def test_the_drjit_kernels_are_the_numpy_ones():
+    """The kernels the fast integrator runs in Dr.Jit's float64 give the numpy values (the same code)."""
+    from drjit.llvm import Float64
+
+    from skyref.atmosphere.arrays import NUMPY, drjit_namespace
+    from skyref.atmosphere.planet import (air_segment, cosine_after, distance_to_rise, ground_hit, line_crossings,
+                                          point_altitude, radius_after, rise_after)
+
+    h0, mu = (x.ravel() for x in np.meshgrid(np.array(OBSERVERS), np.array(MUS)))
+    t = np.linspace(0.0, 3e5, h0.size)
+    r0 = R_G + h0
+    cases = [(radius_after, (r0, mu, t)), (rise_after, (r0, mu, t)), (cosine_after, (r0, mu, t)),
+             (distance_to_rise, (r0, np.abs(mu), t)), (line_crossings, (h0, mu, 25e3, R_G)),
+             (ground_hit, (h0, mu, R_G)), (air_segment, (h0, mu, R_G, R_T - R_G)),
+             (point_altitude, (t, -t, mu * t, h0, R_G))]
+    for kernel, args in cases:
+        jit_args = [Float64(a) if isinstance(a, np.ndarray) else a for a in args]
+        np.testing.assert_allclose(_stacked(kernel(drjit_namespace(), *jit_args)), _stacked(kernel(NUMPY, *args)),
+                                   rtol=1e-12, atol=1e-9, err_msg=kernel.__name__)

@@ -12,7 +12,7 @@ import mitsuba as mi
 import numpy as np
 import pytest
 
-from skyref.atmosphere.models import get_model
+from skyref.validate.registry import get_model
 from skyref.atmosphere.models.base import SKY, NotCovered
 from skyref.atmosphere.models.turbidity import turbidity
 from skyref.atmosphere.presets import load_atmosphere

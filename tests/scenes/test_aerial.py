@@ -13,12 +13,13 @@ import pytest
 
 from skyref.atmosphere import load_atmosphere
 from skyref.atmosphere.optical_depth import sun_transmittance
+from skyref.atmosphere.planet import horizon_dip
 from skyref.errors import InputError
 from skyref.plugins import use_mode
 from skyref.plugins.fast import aov_names
 from skyref.plugins.sensors import sensor_properties
 from skyref.scenes import aerial
-from skyref.scenes.case import Case
+from skyref.scenes.case import AERIAL_SCENES, Case
 from skyref.atmosphere.arrays import NUMPY, drjit_namespace
 from skyref.scenes.projection import Perspective, pixel_directions, pixel_grid, projection
 from skyref.scenes.sky import sky_scene
@@ -126,7 +127,7 @@ def test_ladder_panels_have_their_distances_albedos_and_equal_angles(altitude):
 @pytest.mark.parametrize("altitude", ALTITUDES)
 def test_ladder_columns_stand_on_the_ground_or_are_lifted_beyond_the_horizon(altitude):
     panels = aerial.ladder_panels(case_at(altitude))
-    horizon = R * aerial.horizon_dip(R, altitude)
+    horizon = R * float(horizon_dip(altitude, R))
     for k, distance in enumerate(aerial.LADDER_DISTANCES):
         column = panels[4 * k:4 * k + 4]
         assert (column[0].lift > 0) == (distance >= horizon)
@@ -146,7 +147,7 @@ def test_every_ladder_panel_is_seen_whole_above_the_horizon_and_unhidden(altitud
     the point, and no other panel; a lifted panel is seen wholly above the horizon (the others,
     nearer than the horizon, may be seen against the ground)."""
     panels = aerial.ladder_panels(case_at(altitude))
-    dip = aerial.horizon_dip(R, altitude)
+    dip = float(horizon_dip(altitude, R))
     for i, p in enumerate(panels):
         points = panel_samples(p)
         d = unit(points)
@@ -242,7 +243,7 @@ def test_the_default_camera_keeps_the_horizon_in_place_and_the_plain_out_of_view
     rows = []
     for altitude in (2e3, 10e3):
         grid = projection(terrain_camera(altitude))
-        dip = aerial.horizon_dip(R, altitude)
+        dip = float(horizon_dip(altitude, R))
         azimuth = math.radians(aerial.DEFAULT_VIEWS["terrain"].azimuth_deg)
         horizon = [math.cos(dip) * math.cos(azimuth), math.cos(dip) * math.sin(azimuth), -math.sin(dip)]
         rows.append(grid.film_position(NUMPY, horizon)[1])
@@ -252,7 +253,7 @@ def test_the_default_camera_keeps_the_horizon_in_place_and_the_plain_out_of_view
     edge = aerial.surface_points(R, 2.0, aerial.TERRAIN_RANGE[0], 0.0, 0.0)
     assert math.asin(lowest[2]) == pytest.approx(math.atan2(edge[2], edge[0]), abs=1e-12)
     assert aerial.DEFAULT_VIEWS["distance-ladder"].camera(R, 2.0, 0.5)["elevation_deg"] == pytest.approx(
-        0.8 - math.degrees(aerial.horizon_dip(R, 2.0)))
+        0.8 - math.degrees(float(horizon_dip(2.0, R))))
 
 
 def view_fractions(altitude: float) -> dict[str, float]:
@@ -441,7 +442,7 @@ def test_case_scene_round_trips_and_a_sky_case_has_no_scene_key():
     assert error.value.field == "scene"
     with pytest.raises(InputError):
         aerial.aerial_shapes("city", sky)
-    assert aerial.SCENES == ("distance-ladder", "terrain")
+    assert AERIAL_SCENES == ("distance-ladder", "terrain")
 
 
 def test_an_aerial_reference_decomposes_and_its_transmittance_is_the_exact_one():

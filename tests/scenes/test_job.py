@@ -19,7 +19,7 @@ from skyref.errors import InputError
 from skyref.scenes.case import Case, sun_direction
 import skyref.scenes.job as job_module
 from skyref.scenes.job import (MIN_PASSES, JobConflict, JobProgress, PassJob, finished_passes, load_passes,
-                               merge_passes, pass_path, relative_error, render_job, render_pass)
+                               merge_passes, pass_path, relative_error_p95, render_job, render_pass)
 from skyref.scenes.render import render_case
 
 EARTH = load_atmosphere("earth-bruneton")
@@ -130,7 +130,7 @@ def test_target_error_converges_and_refines(tmp_path):
     coarse = render_job(CASE, tmp_path / "job", seed=7, target_error=0.5, pass_spp=36, integrator="volpathmis",
                         progress=coarse_reports.append)
     assert coarse.record["relative_error_p95"] <= 0.5 * (1 + 1e-9)
-    assert coarse.record["relative_error_p95"] == relative_error(coarse.radiance, coarse.stderr)
+    assert coarse.record["relative_error_p95"] == relative_error_p95(coarse.radiance, coarse.stderr)
     assert len(coarse.record["passes"]) >= MIN_PASSES and set(coarse.record["passes"]) == {36}
     assert coarse_reports[-1].estimate <= 0.5 < coarse_reports[-2].estimate or len(coarse_reports) == MIN_PASSES
     assert all(r.target == 0.5 for r in coarse_reports) and coarse_reports[-1].eta is not None
@@ -259,8 +259,8 @@ def test_merge_and_estimate():
     assert np.allclose(mean, 2.25) and np.array_equal(xyz, mean)
     assert np.allclose(stderr, math.sqrt((0.25 * 1.25 ** 2 + 0.25 * 0.25 ** 2 + 0.5 * 0.75 ** 2) / 2))
     radiance = np.array([[[1.0, 1.0, 1e-9]]]).repeat(4, axis=1)
-    assert relative_error(radiance, 0.1 * np.ones_like(radiance)) == pytest.approx(0.1)  # the dark channel left out
-    assert relative_error(np.zeros((1, 1, 3)), np.zeros((1, 1, 3))) == 0.0
+    assert relative_error_p95(radiance, 0.1 * np.ones_like(radiance)) == pytest.approx(0.1)  # the dark channel left out
+    assert relative_error_p95(np.zeros((1, 1, 3)), np.zeros((1, 1, 3))) == 0.0
 
 
 def test_running_estimate_matches_the_merge():
@@ -273,7 +273,7 @@ def test_running_estimate_matches_the_merge():
     for length in (5, 3, 6, 2):
         prefix = [passes[i] for i in range(length)]
         mean, stderr, _ = merge_passes([p.spp for p in prefix], [p.radiance for p in prefix])
-        assert plan.estimate(length) == pytest.approx(relative_error(mean, stderr), rel=1e-9)
+        assert plan.estimate(length) == pytest.approx(relative_error_p95(mean, stderr), rel=1e-9)
     assert plan.estimate(1) is None and plan.met() is None and plan.predicted() > 6
 
 

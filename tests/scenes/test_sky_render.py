@@ -92,7 +92,7 @@ def test_a_3_percent_bias_would_fail(single_scattering):
 
 def test_nishita_agrees_with_the_single_scattering_render(single_scattering_views):
     """The Nishita 1993 model (exact single scattering) within the render's noise at 12 directions."""
-    from skyref.atmosphere.models import get_model
+    from skyref.validate.registry import get_model
 
     case, (radiance, stderr, _) = single_scattering_views
     model = get_model("nishita-1993").sky_radiance(case, np.array(case.camera["directions"]))

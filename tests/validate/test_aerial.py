@@ -17,7 +17,7 @@ import pytest
 
 import skyref.scenes.suite as suite_module
 import skyref.validate.suite as runner_module
-from skyref.atmosphere.models import get_model
+from skyref.validate.registry import get_model
 from skyref.atmosphere.models.base import AERIAL, aerial_in_mode, mode_radiance
 from skyref.atmosphere.presets import load_atmosphere
 from skyref.cli import main

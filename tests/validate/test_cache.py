@@ -20,7 +20,7 @@ import skyref.validate.cache as cache_module
 from skyref.scenes.case import Case
 from skyref.scenes.reference import read_reference
 from skyref.scenes.job import finished_passes
-from skyref.scenes.render import (DEFAULT_INTEGRATOR, Rendered, combined, pass_plan, pass_seed, relative_error,
+from skyref.scenes.render import (DEFAULT_INTEGRATOR, Rendered, combined, pass_plan, pass_seed, relative_error_p95,
                                   render_case)
 from skyref.scenes.suite import suite_case
 from skyref.validate.cache import ReferenceCache, cache_key, kept_passes, render_missing, rendered_from
@@ -184,7 +184,7 @@ def test_combined_weights_by_samples():
     assert c.record["seconds"] == 3.0 and c.record["seed"] == 0
     # records without wall seconds (cached before they had them): their seconds
     assert c.record["wall_seconds"] == 3.0 and c.record["target_error"] is None
-    assert c.record["relative_error_p95"] == relative_error(c.radiance, c.stderr)
+    assert c.record["relative_error_p95"] == relative_error_p95(c.radiance, c.stderr)
 
 
 def test_every_route_writes_the_record_of_skyref_render(extended, tmp_path):
@@ -194,8 +194,8 @@ def test_every_route_writes_the_record_of_skyref_render(extended, tmp_path):
     assert set(first) >= {"wall_seconds", "relative_error_p95", "target_error", "seconds", "versions"}
     assert set(second) == set(first) and second["target_error"] is None
     assert second["wall_seconds"] > first["wall_seconds"] > 0
-    assert second["relative_error_p95"] == pytest.approx(relative_error(extended["second"].radiance.astype(np.float64),
-                                                                        extended["second"].stderr), rel=1e-4)
+    extended_error = relative_error_p95(extended["second"].radiance.astype(np.float64), extended["second"].stderr)
+    assert second["relative_error_p95"] == pytest.approx(extended_error, rel=1e-4)
     cluster, case = ReferenceCache(tmp_path), extended["case"]
     assert cluster.add(case, render_missing(case.to_dict(), FIRST_SPP, DEFAULT_INTEGRATOR, -1, 0, 0)) == "rendered"
     on_cluster = read_reference(cluster.path(cache_key(case, DEFAULT_INTEGRATOR, -1, 0)))

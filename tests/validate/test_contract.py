@@ -5,7 +5,7 @@ from pathlib import Path
 
 import pytest
 
-from skyref.atmosphere.models import get_model, model_names
+from skyref.validate.registry import get_model, model_names
 from skyref.atmosphere.models.base import METHODS, PROTOCOLS, CaseLike, Model
 from skyref.validate.contract import check_contract, contract_failures
 from skyref.atmosphere.presets import load_atmosphere

@@ -16,7 +16,7 @@ import numpy as np
 import OpenEXR
 import pytest
 
-import skyref.atmosphere.models as models_module
+import skyref.validate.registry as models_module
 import skyref.scenes.suite as suite_module
 import skyref.validate.suite as runner_module
 from skyref.atmosphere.presets import load_atmosphere

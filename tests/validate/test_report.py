@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from skyref.atmosphere.models import get_model, model_names
+from skyref.validate.registry import get_model, model_names
 from skyref.atmosphere.presets import load_atmosphere
 from skyref.scenes.aerial import ladder_panels, panel_index
 from skyref.scenes.case import Case

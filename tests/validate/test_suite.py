@@ -16,7 +16,7 @@ import pytest
 
 import skyref.scenes.suite as suite_module
 import skyref.validate.suite as runner_module
-from skyref.atmosphere.models import get_model
+from skyref.validate.registry import get_model
 from skyref.cli import main
 from skyref.errors import InputError
 from skyref.scenes.case import Case

@@ -1,4 +1,4 @@
-"""``skyref validate``: the reference checked against computations nobody here wrote.
+"""The checks of ``skyref validate``: the reference against computations nobody here wrote.
 
 One module per check, each a function ``check(variant) -> CheckResult`` (``result``):
 ``optical_depth`` (the float64 optical depths vs ``scipy.integrate.quad``), ``transmittance``
@@ -30,7 +30,25 @@ CHECKS: tuple[Check, ...] = (optical_depth.check, transmittance.check, rayleigh.
 
 
 def run_checks(variant: str, progress: Callable[[CheckResult], None] | None = None) -> list[CheckResult]:
-    """Run ``CHECKS`` for ``variant`` ("quick" or "full"); ``progress`` gets each result as it comes."""
+    """Run ``CHECKS`` for ``variant``, in order.
+
+    Parameters
+    ----------
+    variant : str
+        "quick" or "full".
+    progress : callable, optional
+        Called with each ``CheckResult`` as it comes.
+
+    Returns
+    -------
+    list of CheckResult
+        One per check of ``CHECKS``, each with its wall-clock seconds.
+
+    Raises
+    ------
+    InputError
+        If ``variant`` is not one of ``VARIANTS``.
+    """
     if variant not in VARIANTS:
         raise InputError("variant", variant, f"must be one of {', '.join(VARIANTS)}")
     results = []
@@ -42,6 +60,7 @@ def run_checks(variant: str, progress: Callable[[CheckResult], None] | None = No
 
 
 def _versions() -> dict[str, str]:
+    """Installed version of each package the checks depend on, "unknown" where not found."""
     found = {}
     for package in ("skyref", "mitsuba", "drjit", "numpy", "scipy", "pvlib"):
         try:
@@ -52,7 +71,21 @@ def _versions() -> dict[str, str]:
 
 
 def validation_json(variant: str, results: list[CheckResult]) -> dict[str, Any]:
-    """The ``validation.json`` document of a run."""
+    """The ``validation.json`` document of a run.
+
+    Parameters
+    ----------
+    variant : str
+        "quick" or "full".
+    results : list of CheckResult
+        The run's results.
+
+    Returns
+    -------
+    dict
+        {"variant", "passed" (all checks passed), "seconds" (total wall-clock s), "versions", "checks"
+        (each ``CheckResult.to_json``)}, JSON-ready.
+    """
     return {"variant": variant, "passed": all(r.passed for r in results),
             "seconds": sum(r.seconds for r in results), "versions": _versions(),
             "checks": [r.to_json() for r in results]}
@@ -64,8 +97,23 @@ CHECK_KEYS = ("name", "figure_name", "figure", "tolerance", "passed", "seconds")
 
 
 def read_validation(path: str | Path) -> dict[str, Any]:
-    """A ``validation.json`` document; InputError if it is missing, not JSON or lacks a key of
-    ``DOCUMENT_KEYS`` or, in a check, of ``CHECK_KEYS``."""
+    """A ``validation.json`` document, read back and checked.
+
+    Parameters
+    ----------
+    path : str or Path
+        The file.
+
+    Returns
+    -------
+    dict
+        The document.
+
+    Raises
+    ------
+    InputError
+        If it is missing, not JSON or lacks a key of ``DOCUMENT_KEYS`` or, in a check, of ``CHECK_KEYS``.
+    """
     try:
         document = json.loads(Path(path).read_text(encoding="utf-8"))
     except (OSError, UnicodeDecodeError, json.JSONDecodeError) as error:
@@ -78,6 +126,21 @@ def read_validation(path: str | Path) -> dict[str, Any]:
 
 
 def write_validation(path: str | Path, variant: str, results: list[CheckResult]) -> Path:
-    """Write ``validation_json`` to ``path`` atomically (``skyref.files.write_json``)."""
+    """Write ``validation_json`` to ``path`` atomically (``skyref.files.write_json``).
+
+    Parameters
+    ----------
+    path : str or Path
+        The file to write.
+    variant : str
+        "quick" or "full".
+    results : list of CheckResult
+        The run's results.
+
+    Returns
+    -------
+    Path
+        ``path``.
+    """
     write_json(path, validation_json(variant, results))
     return Path(path)

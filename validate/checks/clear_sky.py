@@ -13,7 +13,7 @@ Each component must lie within its tolerance of SPECTRL2's (relative) plus 3 sta
 - direct 1 %: the same Beer–Lambert law; what differs is SPECTRL2's own coefficients, its
   Rayleigh fit 1.3–1.5 % above Bodhaine et al. 1999 across 400–700 nm, its ozone absorption 10 %
   below Bruneton's cross-sections at 550–600 nm (and none below 450 nm), and its O2 bands at 690
-  and 762 nm; at air mass 2 they change T by at most 0.7 %. Measured: ≤ 0.42 %.
+  and 762 nm; at air mass 2 they change T by at most 0.7 %.
 - diffuse 10 %: SPECTRL2's diffuse is a parameterisation, not a solution of the transfer
   equation: half of the Rayleigh-scattered beam goes down, with an empirical Tr^0.95 for multiple
   scattering (Eq. 3-5); the aerosol's forward fraction Fs is a fit in its asymmetry factor (Eq.
@@ -23,7 +23,6 @@ Each component must lie within its tolerance of SPECTRL2's (relative) plus 3 sta
   it by refining Justus & Paris's model against rigorous codes (Dave's spherical harmonics, the
   BRITE Monte Carlo code) and measurements; the Bird family of clear-sky models is quoted to
   agree with such codes within ±10 % (NREL, Bird clear sky model), the budget used here.
-  Measured: the path tracer is 1.5–3 % above in red and green and 5–8 % above in blue.
 - global 5 %: direct + diffuse, a third of it diffuse at most here.
 
 The figure is the largest |E − E_SPECTRL2| / (tolerance·E_SPECTRL2 + 3σ) over components,
@@ -42,6 +41,7 @@ from skyref.validate.checks.result import CheckResult, agreement
 
 NAME = "clear-sky-spectrl2"
 PRESET = "earth-physical"
+#: Latlong width (pixels): each row's weights are equal, so a narrow image is exact in azimuth.
 WIDTH = 4
 #: Relative tolerance per component (module docstring).
 TOLERANCES = {"direct": 0.01, "diffuse": 0.10, "global": 0.05}
@@ -50,21 +50,58 @@ VARIANTS = {"quick": ((30.0,), 64, 256), "full": ((30.0, 60.0), 128, 1024)}
 
 
 def sky_case(sun_elevation_deg: float, height: int) -> Case:
-    """The spectral latlong sky of PRESET from 2 m, the sun at ``sun_elevation_deg``."""
+    """The spectral latlong sky of PRESET from 2 m, the sun at ``sun_elevation_deg``.
+
+    Parameters
+    ----------
+    sun_elevation_deg : float
+        Sun elevation (deg).
+    height : int
+        Latlong height (pixels); the width is :data:`WIDTH`.
+
+    Returns
+    -------
+    Case
+        The Case.
+    """
     return Case(load_atmosphere(PRESET), math.radians(sun_elevation_deg), mode="spectral",
                 camera={"projection": "latlong", "width": WIDTH, "height": height})
 
 
 def components(reference: Any, model: Any) -> dict[str, tuple[np.ndarray, np.ndarray, np.ndarray]]:
-    """component → (reference, its stderr, SPECTRL2), each (3,) in the mode's units, for the global,
-    direct and diffuse horizontal irradiance of a ``scenes.sunlight.HorizontalIrradiance`` and a
-    ``validate.spectrl2.Spectrl2Irradiance``."""
+    """Global, direct and diffuse horizontal irradiance of the reference and of SPECTRL2, side by side.
+
+    Parameters
+    ----------
+    reference : scenes.sunlight.HorizontalIrradiance
+        The reference's irradiance.
+    model : validate.spectrl2.Spectrl2Irradiance
+        SPECTRL2's irradiance.
+
+    Returns
+    -------
+    dict
+        component ("global", "direct", "diffuse") → (reference, its stderr, SPECTRL2), each (3,) in the
+        mode's units (W m⁻², CIE-weighted linear Rec.709); the direct component's stderr is 0 (exact).
+    """
     return {"global": (reference.global_horizontal, reference.stderr, model.global_horizontal),
             "direct": (reference.direct_horizontal, np.zeros_like(reference.stderr), model.direct_horizontal),
             "diffuse": (reference.diffuse_horizontal, reference.stderr, model.diffuse_horizontal)}
 
 
 def check(variant: str) -> CheckResult:
+    """Check record of the horizontal irradiance against SPECTRL2 (module docstring).
+
+    Parameters
+    ----------
+    variant : str
+        "quick" or "full" (:data:`VARIANTS`).
+
+    Returns
+    -------
+    CheckResult
+        The largest |E − E_SPECTRL2| / (tolerance·E_SPECTRL2 + 3σ) against 1.
+    """
     from skyref.scenes.render import render_case
     from skyref.scenes.sunlight import horizontal_irradiance
     from skyref.validate.spectrl2 import spectrl2_irradiance

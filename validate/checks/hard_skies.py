@@ -19,13 +19,9 @@ per sky, 48 pooled) with the samples the per-view test needs (fast 1024 spp; vol
 haze, 65536 in twilight and on Mars); full 16×8 (the 4 rows above the horizon: 64 per sky, 192
 pooled) with twice the volpathmis samples. volpathmis's noise sets the power. At quick,
 √(σ_f² + σ_s²)/stock is typically 4 % in haze, 9 % in twilight and 3 % on Mars, so quick cannot buy
-a 3 % bias within its budget: the fast images ×1.03 from the same renders give p = 0.0024, a pass
-(noncentrality 30: detected with probability 0.33). It detects a 4 % bias (p = 5e-6 on these
-renders; probability 0.85) and a 5 % one (probability 0.99: the bias its test shows failing).
-Full (noncentrality 234 for 3 %) detects 2 % (p = 3e-8; probability 0.91) and 3 % (p = 1e-20).
-
-Measured on one core (Dr.Jit's kernels in its cache; the first, cold run of quick took 55 s):
-quick 45 s (χ²/dof 0.84, p = 0.79, max |z| 4.3), full 356 s (χ²/dof 1.10, p = 0.16, max |z| 3.9).
+a 3 % bias within its budget (noncentrality 30: detected with probability 0.33). It detects a 4 %
+bias with probability 0.85 and a 5 % one with probability 0.99 (the bias its test shows failing).
+Full (noncentrality 234 for 3 %) detects 2 % with probability 0.91, and 3 %.
 """
 
 import math
@@ -51,14 +47,38 @@ Renders = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]
 
 
 def sky_case(sky: str, width: int, height: int) -> Case:
-    """The hard sky ``sky`` of ``SKIES`` over a black ground, seen by a latlong camera."""
+    """The hard sky ``sky`` of ``SKIES`` over a black ground, seen by a latlong camera.
+
+    Parameters
+    ----------
+    sky : str
+        A key of :data:`SKIES`.
+    width, height : int
+        The latlong image's size (pixels).
+
+    Returns
+    -------
+    Case
+        The rgb Case.
+    """
     preset, turbidity, sun_elevation = SKIES[sky]
     return Case(load_atmosphere(preset, turbidity).with_albedo(0.0), math.radians(sun_elevation),
                 camera={"projection": "latlong", "width": width, "height": height})
 
 
 def render_skies(variant: str) -> dict[str, Renders]:
-    """Every sky of ``SKIES`` rendered by both integrators at ``variant``'s size and spp."""
+    """Every sky of ``SKIES`` rendered by both integrators at ``variant``'s size and spp.
+
+    Parameters
+    ----------
+    variant : str
+        "quick" or "full" (:data:`VARIANTS`).
+
+    Returns
+    -------
+    dict
+        sky → its :data:`Renders` (sr⁻¹ per unit top-of-atmosphere irradiance).
+    """
     width, height, fast_spp, stock_spp = VARIANTS[variant]
     images = {}
     for sky in SKIES:
@@ -68,8 +88,23 @@ def render_skies(variant: str) -> dict[str, Renders]:
 
 
 def result(images: dict[str, Renders], details: dict, bias: float = 1.0) -> CheckResult:
-    """The check's record from the renders of each sky (``render_skies``); ``bias`` scales the fast
-    images (1.0 for the check itself; its test takes 1.05 to show the check's power on the same renders)."""
+    """The check's record from the renders of each sky (``render_skies``).
+
+    Parameters
+    ----------
+    images : dict
+        sky → its :data:`Renders`.
+    details : dict
+        Entries that open the record's ``details`` (the image size, passes and spp).
+    bias : float
+        Factor on the fast images (1.0 for the check itself; its test takes 1.05 to show the check's
+        power on the same renders), dimensionless.
+
+    Returns
+    -------
+    CheckResult
+        The pooled χ²/dof against its p = 1e-3 point.
+    """
     scores, raw, skies = [], [], {}
     for sky, (fast, fast_err, stock, stock_err) in images.items():
         mask = compared(fast, stock)
@@ -91,6 +126,18 @@ def result(images: dict[str, Renders], details: dict, bias: float = 1.0) -> Chec
 
 
 def check(variant: str) -> CheckResult:
+    """Check record of the fast integrator against volpathmis over the hard skies (module docstring).
+
+    Parameters
+    ----------
+    variant : str
+        "quick" or "full" (:data:`VARIANTS`).
+
+    Returns
+    -------
+    CheckResult
+        The pooled χ²/dof against its p = 1e-3 point.
+    """
     width, height, fast_spp, stock_spp = VARIANTS[variant]
     details = {"image": f"{width}x{height} latlong", "passes": PASSES, "fast_spp": fast_spp,
                "volpathmis_spp": dict(stock_spp)}

@@ -32,12 +32,32 @@ from skyref.validate.checks.result import CheckResult
 NAME = "optical-depth-quad"
 PRESETS = ("earth-bruneton", "earth-preetham", "mars")
 TOLERANCE = 1e-6
+#: QUADPACK's relative tolerance: five orders below :data:`TOLERANCE`, so the reference's own error does not count.
+QUAD_EPSREL = 1e-11
+#: Random rays per preset and variant.
 RANDOM_RAYS = {"quick": 12, "full": 48}
 
 
 def crossings(h0: float, mu: float, sphere_altitude: float, ground_radius: float) -> tuple[float, float] | None:
-    """The distances t1 ≤ t2 (m, signed) where the ray's line meets the sphere of altitude
-    ``sphere_altitude`` (m), or None if it misses."""
+    """Distances along the ray's line to the sphere of altitude ``sphere_altitude``.
+
+    Parameters
+    ----------
+    h0 : float
+        Start altitude above the ground (m), ≥ 0.
+    mu : float
+        Cosine of the ray's zenith angle at the start, in [−1, 1].
+    sphere_altitude : float
+        Altitude of the sphere above the ground (m).
+    ground_radius : float
+        The planet's radius R (m).
+
+    Returns
+    -------
+    tuple of (float, float) or None
+        The distances t1 ≤ t2 (m, signed: negative behind the start) where the line meets the sphere,
+        or None if it misses.
+    """
     r0 = ground_radius + h0
     b = r0 * mu
     c = (h0 - sphere_altitude) * (r0 + ground_radius + sphere_altitude)
@@ -50,7 +70,22 @@ def crossings(h0: float, mu: float, sphere_altitude: float, ground_radius: float
 
 
 def inside(atmosphere: Atmosphere, h0: float, mu: float) -> tuple[float, float] | None:
-    """(t_in, t_out): the ray's part inside the atmosphere, ended by the ground; None if none."""
+    """The ray's part inside the atmosphere, ended by the ground.
+
+    Parameters
+    ----------
+    atmosphere : Atmosphere
+        The atmosphere.
+    h0 : float
+        Start altitude above the ground (m), ≥ 0.
+    mu : float
+        Cosine of the ray's zenith angle at the start, in [−1, 1].
+
+    Returns
+    -------
+    tuple of (float, float) or None
+        (t_in, t_out) (m) along the ray; None if the ray has no part inside.
+    """
     R, top = atmosphere.ground_radius, atmosphere.thickness
     shell = crossings(h0, mu, top, R)
     if shell is None or shell[1] <= 0:
@@ -64,7 +99,26 @@ def inside(atmosphere: Atmosphere, h0: float, mu: float) -> tuple[float, float] 
 
 def quad_column(profile: DensityProfile, h0: float, mu: float, start: float, end: float,
                 ground_radius: float) -> float:
-    """∫_start^end ρ(h(t)) dt (m) by ``quad``, split at the tangent point and the kinks."""
+    """Column ∫_start^end ρ(h(t)) dt by ``quad``, split at the tangent point and the kinks.
+
+    Parameters
+    ----------
+    profile : DensityProfile
+        The relative density ρ(h), dimensionless.
+    h0 : float
+        Start altitude above the ground (m), ≥ 0.
+    mu : float
+        Cosine of the ray's zenith angle at the start, in [−1, 1].
+    start, end : float
+        The interval along the ray (m).
+    ground_radius : float
+        The planet's radius R (m).
+
+    Returns
+    -------
+    float
+        The column (m); 0 if ``end`` ≤ ``start``.
+    """
     R, r0 = ground_radius, ground_radius + h0
 
     def density(t: float) -> float:
@@ -77,12 +131,31 @@ def quad_column(profile: DensityProfile, h0: float, mu: float, start: float, end
     points = sorted(p for p in points if start < p < end)
     if end <= start:
         return 0.0
-    return quad(density, start, end, points=points or None, epsrel=1e-11, epsabs=0.0, limit=500)[0]
+    return quad(density, start, end, points=points or None, epsrel=QUAD_EPSREL, epsabs=0.0, limit=500)[0]
 
 
 def quad_optical_depth(atmosphere: Atmosphere, wavelength: np.ndarray, h0: float, mu: float,
                        distance: float) -> np.ndarray:
-    """τ(λ) over the first ``distance`` (m) of the ray by ``quad_column``."""
+    """Reference optical depth τ(λ) over the first ``distance`` of the ray, by ``quad_column``.
+
+    Parameters
+    ----------
+    atmosphere : Atmosphere
+        The atmosphere.
+    wavelength : numpy.ndarray
+        Wavelengths (nm), shape (L,).
+    h0 : float
+        Start altitude above the ground (m), ≥ 0.
+    mu : float
+        Cosine of the ray's zenith angle at the start, in [−1, 1].
+    distance : float
+        Length of the ray (m).
+
+    Returns
+    -------
+    numpy.ndarray
+        τ, dimensionless, shape (L,); 0 where the ray misses the atmosphere.
+    """
     segment = inside(atmosphere, h0, mu)
     if segment is None:
         return np.zeros_like(wavelength)
@@ -91,13 +164,43 @@ def quad_optical_depth(atmosphere: Atmosphere, wavelength: np.ndarray, h0: float
                for c in atmosphere.constituents)
 
 
-def horizon_cosine(h0: float, radius: float, sphere_radius: float) -> float:
-    """μ of the ray from altitude h0 tangent to the sphere of radius ``sphere_radius`` below it."""
+def tangent_cosine(h0: float, radius: float, sphere_radius: float) -> float:
+    """Cosine μ of the ray from altitude h0 tangent to the sphere of radius ``sphere_radius`` below it.
+
+    Parameters
+    ----------
+    h0 : float
+        Start altitude above the ground (m).
+    radius : float
+        The planet's radius R (m).
+    sphere_radius : float
+        Radius of the sphere (m), ≤ R + h0.
+
+    Returns
+    -------
+    float
+        μ in [−1, 0].
+    """
     return -math.sqrt(max(0.0, 1.0 - (sphere_radius / (radius + h0)) ** 2))
 
 
 def rays(atmosphere: Atmosphere, random_count: int, seed: int = 20240611) -> dict[str, list[tuple]]:
-    """(h0, μ, distance) per family (see the module docstring)."""
+    """Rays of each family (see the module docstring).
+
+    Parameters
+    ----------
+    atmosphere : Atmosphere
+        The atmosphere.
+    random_count : int
+        Number of random rays.
+    seed : int
+        Random seed of the random rays.
+
+    Returns
+    -------
+    dict
+        family → list of (h0 (m), μ, distance (m)).
+    """
     R, top = atmosphere.ground_radius, atmosphere.thickness
     rng = np.random.default_rng(seed)
     random = []
@@ -106,11 +209,11 @@ def rays(atmosphere: Atmosphere, random_count: int, seed: int = 20240611) -> dic
         random.append((float(h0), float(mu), fraction * inside(atmosphere, h0, mu)[1]))
     grazing = []
     for h0 in (2.0, 1e3, 10e3):
-        mu_h = horizon_cosine(h0, R, R)
+        mu_h = tangent_cosine(h0, R, R)
         for mu in (mu_h * (1 + 1e-3), mu_h * (1 + 1e-6), mu_h * (1 - 1e-6), mu_h * (1 - 1e-3), 0.0, 1e-4):
             grazing.append((h0, mu, inside(atmosphere, h0, mu)[1]))
     h_space = 1.5 * top
-    mu_ground, mu_top = horizon_cosine(h_space, R, R), horizon_cosine(h_space, R, R + top)
+    mu_ground, mu_top = tangent_cosine(h_space, R, R), tangent_cosine(h_space, R, R + top)
     space = [(h_space, mu, 1e9) for mu in (-1.0, -0.5, mu_ground * (1 + 1e-6), mu_ground * (1 - 1e-6),
                                              mu_ground + 0.3 * (mu_top - mu_ground),
                                              mu_ground + 0.9 * (mu_top - mu_ground), mu_top * (1 - 1e-9))]
@@ -118,6 +221,18 @@ def rays(atmosphere: Atmosphere, random_count: int, seed: int = 20240611) -> dic
 
 
 def check(variant: str) -> CheckResult:
+    """Check record of the optical depths against ``quad`` (module docstring).
+
+    Parameters
+    ----------
+    variant : str
+        "quick" or "full" (:data:`RANDOM_RAYS`).
+
+    Returns
+    -------
+    CheckResult
+        The largest |Δτ|/τ against :data:`TOLERANCE`.
+    """
     wavelength = np.array(RGB_WAVELENGTHS)
     worst, details = 0.0, {}
     for name in PRESETS:

@@ -35,17 +35,24 @@ from skyref.validate.checks.result import CheckResult, agreement
 from skyref.validate.plane_parallel import Layer, Slab, solve
 
 NAME = "plane-parallel"
+#: Planet radius (m): H/R = 1e-5, so sphericity changes the views' path lengths by < 2e-4.
 PLANET_RADIUS = 1e9
+#: Thickness of the slab (m).
 THICKNESS = 10e3
+#: Altitude of the observer of the views down (m): 1 km above the slab.
 TOP_OBSERVER = THICKNESS + 1e3
+#: Relative tolerance of each value, besides 3 standard errors: 50× the solver's own error (≤ 2e-4).
 RELATIVE_TOLERANCE = 0.01
 
 
 @dataclass(frozen=True)
 class SlabSky:
-    """A homogeneous slab: Rayleigh optical depth ``rayleigh_tau`` at 550 nm (λ⁻⁴), a grey HG
-    aerosol of optical depth ``aerosol_tau``, single-scattering albedo ``aerosol_albedo`` and
-    asymmetry ``aerosol_g``, over a Lambertian ground of albedo ``ground_albedo``."""
+    """A homogeneous slab.
+
+    Rayleigh optical depth ``rayleigh_tau`` at 550 nm (λ⁻⁴), a grey HG aerosol of optical depth
+    ``aerosol_tau``, single-scattering albedo ``aerosol_albedo`` and asymmetry ``aerosol_g``, over a
+    Lambertian ground of albedo ``ground_albedo``.
+    """
 
     name: str
     rayleigh_tau: float
@@ -69,7 +76,7 @@ class SlabSky:
                           tuple(constituents))
 
     def slab(self, wavelength_nm: float) -> Slab:
-        """The same slab for the solver at one wavelength."""
+        """The same slab for the solver at one wavelength ``wavelength_nm`` (nm)."""
         tau = self.rayleigh_tau * (550.0 / wavelength_nm) ** 4
         parts = [(tau, tau, RayleighPhase(0.0))]
         if self.aerosol_tau > 0:
@@ -90,12 +97,45 @@ VARIANTS = {
 
 
 def directions(views: list[tuple[float, float]]) -> list[list[float]]:
-    """Unit view vectors (observer frame, the sun at azimuth 0) of (elevation, azimuth) in degrees."""
+    """Unit view vectors (observer frame, the sun at azimuth 0) of (elevation, azimuth) in degrees.
+
+    Parameters
+    ----------
+    views : list of (float, float)
+        (elevation, azimuth from the sun) per view (deg).
+
+    Returns
+    -------
+    list of list of float
+        One unit vector (3,) per view.
+    """
     return [sun_direction(math.radians(e), math.radians(a)).tolist() for e, a in views]
 
 
 def rendered(atmosphere: Atmosphere, sun_elevation: float, altitude: float, views, spp: int, seed: int):
-    """(radiance, stderr), shape (views, 3), of the fast integrator."""
+    """Radiance and standard error of the fast integrator along ``views``.
+
+    Parameters
+    ----------
+    atmosphere : Atmosphere
+        The atmosphere.
+    sun_elevation : float
+        Sun elevation (deg).
+    altitude : float
+        Observer altitude (m).
+    views : list of (float, float)
+        (elevation, azimuth from the sun) per view (deg).
+    spp : int
+        Samples per view, rendered in 16 passes.
+    seed : int
+        Random seed.
+
+    Returns
+    -------
+    tuple
+        (radiance, stderr), each (views, 3) in sr⁻¹ per unit top-of-atmosphere irradiance, and the
+        Case's wavelengths (nm).
+    """
     from skyref.scenes.render import render_case
 
     case = Case(atmosphere, math.radians(sun_elevation), observer_altitude=altitude,
@@ -107,11 +147,30 @@ def rendered(atmosphere: Atmosphere, sun_elevation: float, altitude: float, view
 class SolvedSky(Protocol):
     """What the solver needs of a sky: its slab at a wavelength (``SlabSky``, or a layered one)."""
 
-    def slab(self, wavelength_nm: float) -> Slab: ...
+    def slab(self, wavelength_nm: float) -> Slab:
+        """The sky at ``wavelength_nm`` (nm) as a slab."""
+        ...
 
 
 def solved(sky: SolvedSky, sun_elevation: float, wavelengths, views_up, views_down) -> tuple[np.ndarray, np.ndarray]:
-    """(sky radiance (views_up, 3), reflected radiance (views_down, 3)) of the solver."""
+    """Sky and reflected radiance of the solver for a beam of unit irradiance.
+
+    Parameters
+    ----------
+    sky : SolvedSky
+        The sky.
+    sun_elevation : float
+        Sun elevation (deg).
+    wavelengths : array_like
+        The channels' wavelengths (nm).
+    views_up, views_down : list of (float, float)
+        Views up from the ground and down from the top, as (elevation, azimuth from the sun) (deg).
+
+    Returns
+    -------
+    tuple of numpy.ndarray
+        (sky radiance (views_up, 3), reflected radiance (views_down, 3)), sr⁻¹ per unit beam irradiance.
+    """
     mu_sun = math.sin(math.radians(sun_elevation))
     up, down = (np.radians(np.array(views, dtype=float).reshape(-1, 2)) for views in (views_up, views_down))
     sky_values, top_values = [], []
@@ -124,10 +183,35 @@ def solved(sky: SolvedSky, sun_elevation: float, wavelengths, views_up, views_do
 
 def compared(sky: SolvedSky, atmosphere: Atmosphere, sun_elevation: float, views_up, views_down, spp: int,
              seed: int, top_altitude: float) -> dict:
-    """One sky and sun: the fast integrator's sky radiance at the ground (``views_up``, seed ``seed``)
-    and reflected radiance at ``top_altitude`` (``views_down``, seed ``seed`` + 1000; none rendered
-    where there are none) against the solver's for ``sky``, as a details entry whose ``score`` is
-    their ``agreement``."""
+    """Fast integrator against solver for one sky and sun.
+
+    The fast integrator's sky radiance at the ground (``views_up``, seed ``seed``) and reflected
+    radiance at ``top_altitude`` (``views_down``, seed ``seed`` + 1000; none rendered where there are
+    none) against the solver's for ``sky``.
+
+    Parameters
+    ----------
+    sky : SolvedSky
+        The sky as the solver sees it.
+    atmosphere : Atmosphere
+        The same sky as the fast integrator renders it.
+    sun_elevation : float
+        Sun elevation (deg).
+    views_up, views_down : list of (float, float)
+        Views up from the ground and down from the top, as (elevation, azimuth from the sun) (deg).
+    spp : int
+        Samples per view.
+    seed : int
+        Random seed of the views up.
+    top_altitude : float
+        Altitude of the observer of the views down (m).
+
+    Returns
+    -------
+    dict
+        A details entry whose ``score`` is their ``agreement``, with the largest relative difference and
+        standard error, the largest |z| and every value.
+    """
     ground, ground_err, wavelengths = rendered(atmosphere, sun_elevation, 0.0, views_up, spp, seed)
     top, top_err = (rendered(atmosphere, sun_elevation, top_altitude, views_down, spp, seed + 1000)[:2]
                     if views_down else (np.empty((0, 3)), np.empty((0, 3))))
@@ -142,6 +226,18 @@ def compared(sky: SolvedSky, atmosphere: Atmosphere, sun_elevation: float, views
 
 
 def check(variant: str) -> CheckResult:
+    """Check record of the fast integrator against the solver on homogeneous slabs (module docstring).
+
+    Parameters
+    ----------
+    variant : str
+        "quick" or "full" (:data:`VARIANTS`).
+
+    Returns
+    -------
+    CheckResult
+        The largest |ΔL|/(1 % + 3σ) against 1.
+    """
     skies, suns, views_up, views_down, spp = VARIANTS[variant]
     details, seed = {}, 0
     for base, albedo in skies:

@@ -1,5 +1,6 @@
-"""Check: the fast integrator in the plane-parallel limit with a stratified aerosol, against the
-successive-orders solver on many layers.
+"""Check: the fast integrator in the plane-parallel limit with a stratified aerosol.
+
+Against the successive-orders solver on many layers.
 
 The atmosphere is earth-bruneton's (``atmosphere/presets/earth-bruneton.toml``) up to its own top,
 60 km, on a planet of radius ``PLANET_RADIUS`` = 1e9 m: Rayleigh scattering (λ⁻⁴, scale height
@@ -13,9 +14,9 @@ layers of equal optical depth plus the ozone tent's corners, each with the exact
 constituent, its own single-scattering albedo and its Rayleigh + HG mixture phase function;
 ``validate.plane_parallel`` solves the slab for a beam of unit irradiance (32 streams, exact single
 scattering at the output directions, every azimuthal mode above 1e-10: 101 for g = 0.8). The
-solver's own error, measured on the full variant's values: doubling ``LAYERS`` = 64 changes them
-by ≤ 1.1e-5 (``tests/validate/checks/test_plane_parallel_aerosol_check.py``; 32 layers are
-within 4.3e-5 of 64); 48 streams instead of 32 change them by ≤ 5e-7 (sun 30°). The fast
+solver's own error (more layers, more streams) is far below the 1 % tolerance
+(``tests/validate/checks/test_plane_parallel_aerosol_check.py`` bounds the change from doubling
+``LAYERS``). The fast
 integrator renders the same atmosphere in ``rgb`` mode (unit top-of-atmosphere irradiance per
 channel), unbounded path depth:
 
@@ -27,7 +28,7 @@ Each value must lie within 1 % + 3 standard errors of the solver's (``agreement`
 the largest |L_fast − L_solver| / (0.01·L_solver + 3σ) over views and channels; tolerance 1.
 
 Quick: ground albedo 0.1 (the preset's), sun 30°, 4 views up (no view down: its kernel would
-add ~8 s of compiling on a cold Dr.Jit cache), 2¹⁵ samples. Full: grounds 0 and 0.1, suns 30° and
+add compiling time on a cold Dr.Jit cache), 2¹⁵ samples. Full: grounds 0 and 0.1, suns 30° and
 60°, 6 views up and 5 down, 2¹⁷ samples each.
 """
 
@@ -42,6 +43,7 @@ from skyref.validate.stratified_slab import stratified_slab
 
 NAME = "plane-parallel-aerosol"
 PRESET = "earth-bruneton"
+#: Homogeneous layers per channel: enough that the solver's own error is far below the tolerance.
 LAYERS = 64
 TOP_OBSERVER_ABOVE = 1e3
 """Height (m) above the top of the atmosphere of the observer of the views down."""
@@ -58,7 +60,18 @@ VARIANTS = {
 
 
 def flat_atmosphere(ground_albedo: float) -> Atmosphere:
-    """The preset's constituents and thickness on a planet of radius ``PLANET_RADIUS`` (m)."""
+    """The preset's constituents and thickness on a planet of radius ``PLANET_RADIUS`` (m).
+
+    Parameters
+    ----------
+    ground_albedo : float
+        Lambertian ground albedo, dimensionless in [0, 1].
+
+    Returns
+    -------
+    Atmosphere
+        The flattened atmosphere.
+    """
     atmosphere = load_atmosphere(PRESET)
     return replace(atmosphere, ground_radius=PLANET_RADIUS, top_radius=PLANET_RADIUS + atmosphere.thickness,
                    ground_albedo=ground_albedo)
@@ -72,15 +85,41 @@ class LayeredSky:
     layers: int = LAYERS
 
     def slab(self, wavelength_nm: float) -> Slab:
+        """The atmosphere at ``wavelength_nm`` (nm) as a slab of ``layers`` layers (``stratified_slab``)."""
         return stratified_slab(self.atmosphere, wavelength_nm, self.layers)
 
 
 def views_up(sun_elevation: float, views: list[tuple[float, float]]) -> list[tuple[float, float]]:
-    """``views`` and the aureole view ``AUREOLE``° above the sun (same azimuth)."""
+    """``views`` and the aureole view ``AUREOLE``° above the sun (same azimuth).
+
+    Parameters
+    ----------
+    sun_elevation : float
+        Sun elevation (deg).
+    views : list of (float, float)
+        Views up as (elevation, azimuth from the sun) (deg).
+
+    Returns
+    -------
+    list of (float, float)
+        ``views`` followed by the aureole view (deg).
+    """
     return [*views, (sun_elevation + AUREOLE, 0.0)]
 
 
 def check(variant: str) -> CheckResult:
+    """Check record of the fast integrator against the layered solver (module docstring).
+
+    Parameters
+    ----------
+    variant : str
+        "quick" or "full" (:data:`VARIANTS`).
+
+    Returns
+    -------
+    CheckResult
+        The largest |ΔL|/(1 % + 3σ) against 1.
+    """
     albedos, suns, up, down, spp = VARIANTS[variant]
     details, seed = {}, 0
     for albedo in albedos:

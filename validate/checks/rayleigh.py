@@ -39,17 +39,40 @@ TABLE_3_OPTICAL_DEPTH = np.array([0.63031, 0.36022, 0.22111, 0.14336, 0.09707, 0
 
 
 def bodhaine_cross_section(wavelength_nm: np.ndarray) -> np.ndarray:
-    """σ(λ) of dry air with 360 ppm CO2, m² per molecule: Bodhaine et al. 1999 Eq. (29),
-    σ = 1e-28 cm² ·(1.0455996 − 341.29061λ⁻² − 0.90230850λ²)/(1 + 0.0027059889λ⁻² − 85.968563λ²),
-    λ in µm."""
+    """Rayleigh cross-section σ(λ) of dry air with 360 ppm CO2.
+
+    Bodhaine et al. 1999 Eq. (29), σ = 1e-28 cm² ·(1.0455996 − 341.29061λ⁻² − 0.90230850λ²)/(1 +
+    0.0027059889λ⁻² − 85.968563λ²), λ in µm.
+
+    Parameters
+    ----------
+    wavelength_nm : array_like
+        Wavelengths λ (nm).
+
+    Returns
+    -------
+    numpy.ndarray
+        σ (m² per molecule), the shape of ``wavelength_nm``.
+    """
     lam = np.asarray(wavelength_nm, dtype=float) * 1e-3
     fit = (1.0455996 - 341.29061 * lam**-2 - 0.90230850 * lam**2) / (1.0 + 0.0027059889 * lam**-2 - 85.968563 * lam**2)
     return 1e-28 * 1e-4 * fit
 
 
 def comparison(atmosphere: Atmosphere) -> tuple[float, dict]:
-    """(largest |relative error| of σ and τ, per-wavelength details) of ``atmosphere``'s
-    ``rayleigh`` constituent (a ``rayleigh_air`` coefficient) against Bodhaine's values."""
+    """Rayleigh cross-sections and optical depths of an atmosphere against Bodhaine's values.
+
+    Parameters
+    ----------
+    atmosphere : Atmosphere
+        An atmosphere whose ``rayleigh`` constituent has a ``rayleigh_air`` coefficient.
+
+    Returns
+    -------
+    tuple of (float, dict)
+        The largest |relative error| of σ and τ (dimensionless) at the Table 3 wavelengths, and the
+        per-wavelength details (σ in m², τ, the columns in m⁻², the matching scale height in m).
+    """
     rayleigh = atmosphere.constituent("rayleigh")
     air = rayleigh.scattering
     wavelength = TABLE_3_WAVELENGTH_NM
@@ -69,7 +92,18 @@ def comparison(atmosphere: Atmosphere) -> tuple[float, dict]:
 
 
 def check(variant: str) -> CheckResult:
-    """The same in both variants (it takes milliseconds)."""
+    """Check record of the Rayleigh optics, the same in both variants (it takes milliseconds).
+
+    Parameters
+    ----------
+    variant : str
+        "quick" or "full" (ignored).
+
+    Returns
+    -------
+    CheckResult
+        The largest |relative error| of σ and τ against the tolerance :data:`TOLERANCE`.
+    """
     figure, details = comparison(load_atmosphere(PRESET))
     return CheckResult(NAME, f"{PRESET} Rayleigh cross-sections and sea-level optical depths vs Bodhaine et al. "
                              "1999 (Eq. 29, Table 3) at 11 wavelengths 350-850 nm",

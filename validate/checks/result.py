@@ -9,21 +9,44 @@ from typing import Any
 import numpy as np
 
 VARIANTS = ("quick", "full")
+"""The variants of every check: "quick" for CI, "full" for a closer look."""
 STANDARD_ERRORS = 3.0
 """The Monte Carlo allowance of ``agreement``: this many standard errors."""
 
 
 def agreement(got: np.ndarray, stderr: np.ndarray, expected: np.ndarray, tolerance: float) -> float:
-    """max |got − expected| / (tolerance·expected + 3σ): ≤ 1 where every value agrees within the
-    relative ``tolerance`` plus :data:`STANDARD_ERRORS` standard errors."""
+    """Agreement figure max |got − expected| / (tolerance·expected + 3σ).
+
+    ≤ 1 where every value agrees within the relative ``tolerance`` plus :data:`STANDARD_ERRORS` standard
+    errors.
+
+    Parameters
+    ----------
+    got : numpy.ndarray
+        The Monte Carlo values, any shape, in any units.
+    stderr : numpy.ndarray
+        Their standard errors σ, same shape and units.
+    expected : numpy.ndarray
+        The values they should have, same shape and units, > 0.
+    tolerance : float
+        The relative tolerance (dimensionless).
+
+    Returns
+    -------
+    float
+        The largest ratio over all values, dimensionless.
+    """
     return float(np.max(np.abs(got - expected) / (tolerance * expected + STANDARD_ERRORS * stderr)))
 
 
 @dataclass(frozen=True)
 class CheckResult:
-    """One check's outcome: ``figure`` (what ``figure_name`` says, unit included) against
-    ``tolerance``; it passes when the figure is finite and ≤ the tolerance. ``compares`` says
-    what is compared with what; ``details`` holds the per-case numbers (JSON-ready)."""
+    """One check's outcome.
+
+    ``figure`` (what ``figure_name`` says, unit included) against ``tolerance``; it passes when the
+    figure is finite and ≤ the tolerance. ``compares`` says what is compared with what; ``details``
+    holds the per-case numbers (JSON-ready).
+    """
 
     name: str
     compares: str
@@ -35,6 +58,7 @@ class CheckResult:
 
     @property
     def passed(self) -> bool:
+        """Whether the figure is finite and ≤ the tolerance."""
         return math.isfinite(self.figure) and self.figure <= self.tolerance
 
     def line(self) -> str:
@@ -44,6 +68,7 @@ class CheckResult:
                 f"  {verdict}  {self.seconds:.1f} s")
 
     def to_json(self) -> dict[str, Any]:
+        """Every field and ``passed``, as the check's entry of ``validation.json``."""
         return {**asdict(self), "passed": self.passed}
 
 
@@ -52,7 +77,20 @@ Check = Callable[[str], CheckResult]
 
 
 def timed(check: Check, variant: str) -> CheckResult:
-    """Run ``check`` for ``variant`` and record its wall-clock seconds."""
+    """Run ``check`` for ``variant`` and record its wall-clock seconds.
+
+    Parameters
+    ----------
+    check : Check
+        The check.
+    variant : str
+        "quick" or "full".
+
+    Returns
+    -------
+    CheckResult
+        Its record with ``seconds`` set (s).
+    """
     start = time.perf_counter()
     result = check(variant)
     return replace(result, seconds=time.perf_counter() - start)

@@ -24,31 +24,60 @@ import numpy as np
 from skyref.atmosphere import load_atmosphere, sun_transmittance, transmittance, view_distance
 from skyref.atmosphere.spectrum import RGB_WAVELENGTHS
 from skyref.scenes.case import Case
-from skyref.validate.checks.optical_depth import horizon_cosine
+from skyref.validate.checks.optical_depth import tangent_cosine
 from skyref.validate.checks.result import CheckResult
 
 NAME = "fast-transmittance"
 TOLERANCE = 1e-5
 PRESETS = {"quick": ("earth-bruneton",), "full": ("earth-bruneton", "earth-preetham", "mars")}
+#: Views from inside the atmosphere, as cos zenith: zenith to grazing and just below the horizon.
 GROUND_COSINES = (1.0, 0.5, 0.2, 0.05, 0.01, 0.002, 0.0, -2e-4, -0.05, -0.15)
 #: Render views from 2 m, as cos zenith: the sky, the horizon and the ground.
 AOV_COSINES = (1.0, 0.34, 0.05, -0.02, -0.5)
 
 
 def view_cosines(atmosphere, altitude: float) -> np.ndarray:
-    """Cos zenith of the views from ``altitude``: ``GROUND_COSINES`` inside the atmosphere; from
-    above it, the zenith, the nadir and fractions of the way from the ground's horizon to the
-    top's (below 0: the ground; past 1: the ray misses the atmosphere)."""
+    """Cos zenith of the views from ``altitude``.
+
+    ``GROUND_COSINES`` inside the atmosphere; from above it, the zenith, the nadir and fractions of the
+    way from the ground's horizon to the top's (below 0: the ground; past 1: the ray misses the
+    atmosphere).
+
+    Parameters
+    ----------
+    atmosphere : Atmosphere
+        The atmosphere.
+    altitude : float
+        Observer altitude above the ground (m).
+
+    Returns
+    -------
+    numpy.ndarray
+        Cosines of the views' zenith angles, in [−1, 1], shape (n,).
+    """
     if altitude < atmosphere.thickness:
         return np.array(GROUND_COSINES)
     R = atmosphere.ground_radius
-    mu_ground, mu_top = horizon_cosine(altitude, R, R), horizon_cosine(altitude, R, R + atmosphere.thickness)
+    mu_ground, mu_top = tangent_cosine(altitude, R, R), tangent_cosine(altitude, R, R + atmosphere.thickness)
     return np.array([1.0, 0.3, 0.0, -0.9] + [mu_ground + f * (mu_top - mu_ground)
                                              for f in (-0.5, 0.001, 0.3, 0.7, 0.999, 1.001)])
 
 
 def core_error(atmosphere, altitude: float) -> float:
-    """max |T_fast − T_float64| of ``transmittance_along`` over ``view_cosines``."""
+    """Largest |T_fast − T_float64| of ``transmittance_along`` over ``view_cosines``.
+
+    Parameters
+    ----------
+    atmosphere : Atmosphere
+        The atmosphere.
+    altitude : float
+        Observer altitude above the ground (m).
+
+    Returns
+    -------
+    float
+        The largest difference of transmittance, dimensionless, over views and channels.
+    """
     import mitsuba as mi
 
     from skyref.plugins.fast import FastCore
@@ -66,7 +95,18 @@ def core_error(atmosphere, altitude: float) -> float:
 
 
 def aov_error(atmosphere) -> float:
-    """max |T_AOV − T_float64| of a 4 spp ``directions`` render from 2 m (``AOV_COSINES``)."""
+    """Largest |T_AOV − T_float64| of a 4 spp ``directions`` render from 2 m (``AOV_COSINES``).
+
+    Parameters
+    ----------
+    atmosphere : Atmosphere
+        The atmosphere.
+
+    Returns
+    -------
+    float
+        The largest difference of transmittance, dimensionless, over views and channels.
+    """
     from skyref.scenes.render import render_case
 
     mus = np.array(AOV_COSINES)
@@ -80,6 +120,18 @@ def aov_error(atmosphere) -> float:
 
 
 def check(variant: str) -> CheckResult:
+    """Check record of the fast integrator's transmittance (module docstring).
+
+    Parameters
+    ----------
+    variant : str
+        "quick" or "full" (:data:`PRESETS`).
+
+    Returns
+    -------
+    CheckResult
+        The largest |ΔT| against :data:`TOLERANCE`.
+    """
     from skyref.plugins import use_mode
 
     use_mode("rgb")

@@ -1,11 +1,12 @@
-"""``skyref experiment NAME``: the research experiments, one module each.
+"""The research experiments of ``skyref experiment NAME``, one module each.
 
 Each module has ``NAME``, ``TITLE``, ``SETTINGS`` (variant → what it renders) and
 ``run(cache, variant, progress) -> ExperimentResult`` (``result``): it renders what it needs
 through ``cache``, the reference cache of the output folder (``sky.reference_cache``), and
 ``run_experiment`` times it and writes its figures and JSON into ``output/experiments/`` (``result.write_result``),
 where the HTML report finds them (``validate.experiments.report``). The variants are "full"
-and "quick", a tiny-resolution one (about a minute).
+and "quick", a tiny-resolution one.
+
 The modules are imported only when run, so that the command line starts fast.
 """
 
@@ -28,7 +29,23 @@ EXPERIMENTS = {"scattering-orders": "scattering_orders", "spectral-vs-rgb": "spe
 
 
 def experiment_module(name: str) -> ModuleType:
-    """The module of experiment ``name``."""
+    """The module of experiment ``name``.
+
+    Parameters
+    ----------
+    name : str
+        A key of :data:`EXPERIMENTS`.
+
+    Returns
+    -------
+    ModuleType
+        The imported module.
+
+    Raises
+    ------
+    InputError
+        If ``name`` is not an experiment.
+    """
     if name not in EXPERIMENTS:
         raise InputError("experiment", name, f"must be one of {', '.join(EXPERIMENTS)}")
     return importlib.import_module(f"{__name__}.{EXPERIMENTS[name]}")
@@ -37,9 +54,31 @@ def experiment_module(name: str) -> ModuleType:
 def run_experiment(name: str, output: str | Path, quick: bool = False,
                    progress: Callable[[str], None] = lambda line: None,
                    deterministic: bool = True) -> tuple["ExperimentResult", Path]:
-    """Run experiment ``name`` (its quick variant if ``quick``) into the folder ``output`` (created
-    if missing): its ``ExperimentResult``, with the run's wall time, and the path of its JSON.
-    ``deterministic`` False renders the missing references on every Dr.Jit thread."""
+    """Run experiment ``name`` (its quick variant if ``quick``) into the folder ``output`` (created if missing).
+
+    Parameters
+    ----------
+    name : str
+        A key of :data:`EXPERIMENTS`.
+    output : str or Path
+        The output folder.
+    quick : bool
+        Run the quick variant.
+    progress : callable
+        Gets each line of progress.
+    deterministic : bool
+        False renders the missing references on every Dr.Jit thread.
+
+    Returns
+    -------
+    tuple of (ExperimentResult, Path)
+        Its result, with the run's wall time (s), and the path of its JSON.
+
+    Raises
+    ------
+    InputError
+        If ``name`` is not an experiment.
+    """
     from skyref.validate.experiments.result import write_result
     from skyref.validate.experiments.sky import reference_cache
 

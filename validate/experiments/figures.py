@@ -19,7 +19,20 @@ Panel = tuple[str, np.ndarray]
 
 
 def image_grid(rows: list[tuple[str, list[Panel]]], error_limit: float = 0.1) -> bytes:
-    """The grid of ``rows`` (label, panels) as PNG bytes (module docstring)."""
+    """The grid of ``rows`` (label, panels) as PNG bytes (module docstring).
+
+    Parameters
+    ----------
+    rows : list of (str, list of Panel)
+        Per row its label and panels: (title, radiance (H, W, 3) or signed relative error (H, W)).
+    error_limit : float
+        The error maps' colour range ±, dimensionless.
+
+    Returns
+    -------
+    bytes
+        PNG.
+    """
     columns = max(len(panels) for _, panels in rows)
     first = rows[0][1][0][1]
     aspect = first.shape[0] / first.shape[1]

@@ -25,7 +25,7 @@ import numpy as np
 from matplotlib.figure import Figure as MplFigure
 
 from skyref.atmosphere.atmosphere import Atmosphere
-from skyref.atmosphere.models import get_model
+from skyref.validate.registry import get_model
 from skyref.atmosphere.presets import load_atmosphere
 from skyref.validate.cache import ReferenceCache
 from skyref.validate import plots
@@ -59,7 +59,13 @@ SETTINGS = {"quick": ((2.0, 40.0), 32, 512),
 
 
 def atmospheres() -> dict[str, Atmosphere]:
-    """name → atmosphere: the control, Mars and the small dense planet (module docstring)."""
+    """name → atmosphere: the control, Mars and the small dense planet (module docstring).
+
+    Returns
+    -------
+    dict
+        name → Atmosphere.
+    """
     found = [load_atmosphere("earth-bruneton"), load_atmosphere("mars"), Atmosphere.from_dict(SMALL_DENSE_PLANET)]
     return {a.name: a for a in found}
 
@@ -83,7 +89,22 @@ def _rrmse_plot(rows: list[dict], suns: tuple[float, ...]) -> bytes:
 
 
 def run(cache: ReferenceCache, variant: str, progress: sky.Progress) -> ExperimentResult:
-    """Render (or reuse) each planet's skies and score the models on them (module docstring)."""
+    """Render (or reuse) each planet's skies and score the models on them (module docstring).
+
+    Parameters
+    ----------
+    cache : ReferenceCache
+        The output folder's reference cache (``sky.reference_cache``).
+    variant : str
+        "quick" or "full" (:data:`SETTINGS`).
+    progress : sky.Progress
+        Gets one line per reference.
+
+    Returns
+    -------
+    ExperimentResult
+        The findings, table, numbers and figures (``seconds`` set by ``run_experiment``).
+    """
     suns, width, spp = SETTINGS[variant]
     models = [get_model(name) for name in MODELS]
     rows, images = [], []
@@ -129,7 +150,18 @@ def _table_cells(scores: dict[str, Any]) -> list:
 
 
 def findings(rows: list[dict]) -> list[str]:
-    """Per atmosphere and model, the rrmse range over the sun elevations."""
+    """Per atmosphere and model, the rrmse range over the sun elevations.
+
+    Parameters
+    ----------
+    rows : list of dict
+        The experiment's rows (``run``).
+
+    Returns
+    -------
+    list of str
+        The sentences.
+    """
     sentences = []
     for atmosphere, mine in sky.grouped(rows).items():
         parts = []

@@ -45,16 +45,47 @@ SETTINGS = {"quick": ((-2.0, -4.0, -6.0), 32, 512),
 
 
 def without_ozone(atmosphere: Atmosphere) -> Atmosphere:
-    """``atmosphere`` without its ``ozone`` constituent (named ``<name>-no-ozone``)."""
+    """``atmosphere`` without its ``ozone`` constituent (named ``<name>-no-ozone``).
+
+    Parameters
+    ----------
+    atmosphere : Atmosphere
+        An atmosphere with an ``ozone`` constituent.
+
+    Returns
+    -------
+    Atmosphere
+        The atmosphere without it.
+
+    Raises
+    ------
+    InputError
+        If it has no ozone constituent.
+    """
     atmosphere.constituent(OZONE)  # an error if it has none
     return replace(atmosphere, name=f"{atmosphere.name}-no-ozone",
                    constituents=tuple(c for c in atmosphere.constituents if c.name != OZONE))
 
 
 def zenith_colour(reference: Reference, case: Case) -> dict[str, Any]:
-    """The zenith cap's mean colour of a spectral reference: ``xyz`` (absolute CIE XYZ, W m⁻² sr⁻¹),
-    ``uv`` (u′, v′), ``cct_k`` (None outside :data:`CCT_DOMAIN_K`) and ``duv`` (Ohno 2013),
-    ``luminance_cd_m2``, ``blue_red`` the ratio of its linear Rec.709 B to R and ``blue_red_stderr``."""
+    """The zenith cap's mean colour of a spectral reference.
+
+    ``xyz`` (absolute CIE XYZ, W m⁻² sr⁻¹), ``uv`` (u′, v′), ``cct_k`` (None outside
+    :data:`CCT_DOMAIN_K`) and ``duv`` (Ohno 2013), ``luminance_cd_m2``, ``blue_red`` the ratio of its
+    linear Rec.709 B to R and ``blue_red_stderr``.
+
+    Parameters
+    ----------
+    reference : Reference
+        A spectral reference.
+    case : Case
+        Its latlong Case.
+
+    Returns
+    -------
+    dict
+        The colour, as above.
+    """
     xyz_image = np.stack([reference.channels[c] for c in "XYZ"], axis=-1).astype(np.float64)
     weights, mask = sky.solid_angles(case), sky.region_masks(case)["zenith"]
     xyz = sky.region_mean(xyz_image, weights, mask)
@@ -86,7 +117,22 @@ def _colour_plot(rows: list[dict], suns: tuple[float, ...]) -> bytes:
 
 
 def run(cache: ReferenceCache, variant: str, progress: sky.Progress) -> ExperimentResult:
-    """Render (or reuse) the twilight skies with and without ozone and measure the zenith's colour."""
+    """Render (or reuse) the twilight skies with and without ozone and measure the zenith's colour.
+
+    Parameters
+    ----------
+    cache : ReferenceCache
+        The output folder's reference cache (``sky.reference_cache``).
+    variant : str
+        "quick" or "full" (:data:`SETTINGS`).
+    progress : sky.Progress
+        Gets one line per reference.
+
+    Returns
+    -------
+    ExperimentResult
+        The findings, table, numbers and figures (``seconds`` set by ``run_experiment``).
+    """
     suns, width, spp = SETTINGS[variant]
     atmospheres = {"with ozone": load_atmosphere(PRESET)}
     atmospheres["without ozone"] = without_ozone(atmospheres["with ozone"])
@@ -122,7 +168,20 @@ def _kelvin(cct: float | None) -> str:
 
 
 def findings(rows: list[dict], suns: tuple[float, ...]) -> list[str]:
-    """Sentences on the zenith's CCT and B/R with and without ozone at each sun elevation."""
+    """Sentences on the zenith's CCT and B/R with and without ozone at each sun elevation.
+
+    Parameters
+    ----------
+    rows : list of dict
+        The experiment's rows (``run``).
+    suns : tuple of float
+        The sun elevations (deg).
+
+    Returns
+    -------
+    list of str
+        The sentences.
+    """
     by = {(r["atmosphere"], r["sun_elevation_deg"]): r["zenith"] for r in rows}
     parts = [f"{sun:g}°: {_kelvin(by['with ozone', sun]['cct_k'])} vs {_kelvin(by['without ozone', sun]['cct_k'])} "
              f"(B/R {by['with ozone', sun]['blue_red']:.2f} vs {by['without ozone', sun]['blue_red']:.2f})"

@@ -1,5 +1,7 @@
-"""Experiment ``phase-functions``: Henyey–Greenstein vs Cornette–Shanks vs exact Mie for the same
-aerosol, and what the choice does to the circumsolar sky and to each model's score.
+"""Experiment ``phase-functions``: Henyey–Greenstein vs Cornette–Shanks vs exact Mie for one aerosol.
+
+Henyey–Greenstein vs Cornette–Shanks vs exact Mie for the same aerosol, and what the choice does to
+the circumsolar sky and to each model's score.
 
 The aerosol is earth-preetham's at turbidity 5 (Preetham 1999's turbidity coefficients,
 H = 1.2 km; about ten times earth-bruneton's, whose thin aerosol hardly shows an aureole): the
@@ -32,7 +34,7 @@ from scipy.optimize import brentq
 
 from skyref.atmosphere.atmosphere import Atmosphere
 from skyref.atmosphere.mie import lognormal_mie_phase
-from skyref.atmosphere.models import get_model
+from skyref.validate.registry import get_model
 from skyref.atmosphere.phase import CornetteShanks, HenyeyGreenstein, PhaseFunction
 from skyref.atmosphere.presets import load_atmosphere
 from skyref.scenes.case import Case
@@ -64,43 +66,116 @@ SETTINGS = {"quick": ((30.0,), 32, 512, 32),
             "full": ((10.0, 30.0, 60.0), 64, 1024, 64)}
 
 
-def mie_phase() -> PhaseFunction:
-    """The tabulated Mie phase function of :data:`MIE_AEROSOL` (sr⁻¹)."""
+def aerosol_mie_phase() -> PhaseFunction:
+    """The tabulated Mie phase function of :data:`MIE_AEROSOL` (sr⁻¹).
+
+    Returns
+    -------
+    PhaseFunction
+        A ``TabulatedPhase`` at 0.1° (sr⁻¹, ∫Φ dΩ = 1).
+    """
     a = MIE_AEROSOL
     return lognormal_mie_phase(a["median_radius_um"], a["geometric_std"], a["refractive_index"], a["wavelength_nm"],
                                n_angles=MIE_ANGLES)
 
 
 def cornette_shanks_g(mean_cosine: float) -> float:
-    """The Cornette–Shanks g whose ⟨μ⟩ = 3g(4+g²)/(5(2+g²)) is ``mean_cosine`` (0 ≤ ⟨μ⟩ < 1)."""
+    """The Cornette–Shanks g whose ⟨μ⟩ = 3g(4+g²)/(5(2+g²)) is ``mean_cosine`` (0 ≤ ⟨μ⟩ < 1).
+
+    Parameters
+    ----------
+    mean_cosine : float
+        ⟨μ⟩, in [0, 1).
+
+    Returns
+    -------
+    float
+        g, dimensionless.
+    """
     return brentq(lambda g: CornetteShanks(g).mean_cosine - mean_cosine, 0.0, 1.0 - 1e-9, xtol=1e-12)
 
 
 def phase_variants() -> dict[str, PhaseFunction]:
-    """name → phase function: ``mie``, ``henyey-greenstein`` and ``cornette-shanks`` with one ⟨μ⟩."""
-    mie = mie_phase()
+    """name → phase function: ``mie``, ``henyey-greenstein`` and ``cornette-shanks`` with one ⟨μ⟩.
+
+    Returns
+    -------
+    dict
+        name → PhaseFunction (sr⁻¹).
+    """
+    mie = aerosol_mie_phase()
     g = mie.mean_cosine
     return {"mie": mie, "henyey-greenstein": HenyeyGreenstein(g),
             "cornette-shanks": CornetteShanks(cornette_shanks_g(g))}
 
 
 def with_aerosol_phase(atmosphere: Atmosphere, name: str, phase: PhaseFunction) -> Atmosphere:
-    """``atmosphere`` with its ``aerosol`` constituent's phase function replaced (named ``<name>-<variant>``)."""
+    """``atmosphere`` with its ``aerosol`` constituent's phase function replaced (named ``<name>-<variant>``).
+
+    Parameters
+    ----------
+    atmosphere : Atmosphere
+        An atmosphere with an ``aerosol`` constituent.
+    name : str
+        The variant's name.
+    phase : PhaseFunction
+        The aerosol's new phase function.
+
+    Returns
+    -------
+    Atmosphere
+        The variant.
+
+    Raises
+    ------
+    InputError
+        If it has no aerosol constituent.
+    """
     atmosphere.constituent(AEROSOL)  # an error if it has none
     constituents = tuple(replace(c, phase=phase) if c.name == AEROSOL else c for c in atmosphere.constituents)
     return replace(atmosphere, name=f"{atmosphere.name}-{name}", constituents=constituents)
 
 
 def aureole_case(atmosphere: Atmosphere, sun_elevation_deg: float, width: int) -> Case:
-    """A square perspective view of :data:`AUREOLE_FOV_DEG`, centred on the sun, from 2 m."""
+    """A square perspective view of :data:`AUREOLE_FOV_DEG`, centred on the sun, from 2 m.
+
+    Parameters
+    ----------
+    atmosphere : Atmosphere
+        The atmosphere.
+    sun_elevation_deg : float
+        Sun elevation (deg).
+    width : int
+        Width and height (pixels).
+
+    Returns
+    -------
+    Case
+        The rgb Case.
+    """
     camera = {"projection": "perspective", "width": width, "height": width, "fov_deg": AUREOLE_FOV_DEG,
               "azimuth_deg": 0.0, "elevation_deg": sun_elevation_deg}
     return Case(atmosphere, np.radians(sun_elevation_deg), 0.0, sky.OBSERVER_ALTITUDE, camera)
 
 
 def aureole_profile(reference: Reference, case: Case) -> dict[str, list[float]]:
-    """Y (the Rec.709 weighting of the rgb channels) against the angle γ from the sun: the mean over
-    the view's sky pixels in bins of :data:`PROFILE_BIN_DEG`, ``angle_deg`` the bins' centres."""
+    """Y (the Rec.709 weighting of the rgb channels) against the angle γ from the sun.
+
+    The mean over the view's sky pixels in bins of :data:`PROFILE_BIN_DEG`, ``angle_deg`` the bins'
+    centres.
+
+    Parameters
+    ----------
+    reference : Reference
+        The render of an ``aureole_case``.
+    case : Case
+        Its Case.
+
+    Returns
+    -------
+    dict
+        {"angle_deg": bin centres (deg), "y": mean Y per bin (sr⁻¹ per unit top-of-atmosphere irradiance)}.
+    """
     directions, valid = scored_pixels(case.camera)
     gamma = np.degrees(sun_angle(directions, case.sun_direction))
     y = sky.luminance_channel(reference.radiance)[..., 0]
@@ -112,8 +187,24 @@ def aureole_profile(reference: Reference, case: Case) -> dict[str, list[float]]:
 
 
 def sky_difference(image: Reference, mie: Reference, case: Case) -> dict[str, Any]:
-    """rrmse and mean signed luminance error of one variant's sky against the Mie sky (both renders'
-    errors combined), on the sky and on its ``circumsolar`` mask, with noise floors."""
+    """rrmse and mean signed luminance error of one variant's sky against the Mie sky, with noise floors.
+
+    Both renders' errors combined, on the sky and on its ``circumsolar`` mask.
+
+    Parameters
+    ----------
+    image : Reference
+        The variant's render.
+    mie : Reference
+        The Mie render of the same Case.
+    case : Case
+        The Case.
+
+    Returns
+    -------
+    dict
+        {"sky", "circumsolar"}: each the quoted metrics (``METRICS``, dimensionless fractions).
+    """
     directions, valid = scored_pixels(case.camera)
     metrics = score(image.radiance, mie.radiance, np.hypot(image.stderr, mie.stderr), directions, valid,
                     case.sun_direction, case.mode, flip=False)
@@ -142,7 +233,22 @@ def _aureole_plot(rows: list[dict]) -> bytes:
 
 
 def run(cache: ReferenceCache, variant: str, progress: sky.Progress) -> ExperimentResult:
-    """Render (or reuse) each phase variant's skies, compare them and score the models (module docstring)."""
+    """Render (or reuse) each phase variant's skies, compare them and score the models (module docstring).
+
+    Parameters
+    ----------
+    cache : ReferenceCache
+        The output folder's reference cache (``sky.reference_cache``).
+    variant : str
+        "quick" or "full" (:data:`SETTINGS`).
+    progress : sky.Progress
+        Gets one line per reference.
+
+    Returns
+    -------
+    ExperimentResult
+        The findings, table, numbers and figures (``seconds`` set by ``run_experiment``).
+    """
     suns, width, spp, aureole_width = SETTINGS[variant]
     phases = phase_variants()
     base = load_atmosphere(PRESET, TURBIDITY)
@@ -185,7 +291,18 @@ def run(cache: ReferenceCache, variant: str, progress: sky.Progress) -> Experime
 
 
 def findings(rows: list[dict]) -> list[str]:
-    """Sentences on how far HG and CS skies are from the Mie sky near the sun, and on the models' scores."""
+    """Sentences on how far HG and CS skies are from the Mie sky near the sun, and on the models' scores.
+
+    Parameters
+    ----------
+    rows : list of dict
+        The experiment's rows (``run``).
+
+    Returns
+    -------
+    list of str
+        The sentences.
+    """
     sentences = []
     for name in ("henyey-greenstein", "cornette-shanks"):
         mine = [r for r in rows if r["phase"] == name]

@@ -18,13 +18,37 @@ ImageTag = Callable[[bytes, str, str], str]
 
 
 def ordered(results: list[dict[str, Any]]) -> list[dict[str, Any]]:
-    """``results`` in the order of ``EXPERIMENTS``, the unknown names after them."""
+    """``results`` in the order of ``EXPERIMENTS``, the unknown names after them.
+
+    Parameters
+    ----------
+    results : list of dict
+        Experiment JSONs (``result.read_results``).
+
+    Returns
+    -------
+    list of dict
+        The same, sorted.
+    """
     rank = {name: i for i, name in enumerate(EXPERIMENTS)}
     return sorted(results, key=lambda r: (rank.get(r.get("name"), len(rank)), str(r.get("name"))))
 
 
 def section(results: list[dict[str, Any]], img: ImageTag) -> str:
-    """The section's HTML; "" when there are no results."""
+    """The section's HTML; "" when there are no results.
+
+    Parameters
+    ----------
+    results : list of dict
+        Experiment JSONs (``result.read_results``).
+    img : ImageTag
+        Embeds a figure's PNG.
+
+    Returns
+    -------
+    str
+        HTML.
+    """
     if not results:
         return ""
     parts = ['<section id="experiments"><h2>Research experiments</h2>',

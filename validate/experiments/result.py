@@ -24,6 +24,7 @@ from skyref.files import atomic_output
 
 #: The sub-folder of an output folder that holds the experiments' files.
 FOLDER = "experiments"
+#: The first bytes of every PNG file: ``read_results`` takes only files that start with them.
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 _NAME = re.compile(r"[a-z0-9][a-z0-9-]*")
 
@@ -39,9 +40,12 @@ class Figure:
 
 @dataclass
 class ExperimentResult:
-    """An experiment's outcome: ``findings`` (sentences), ``table`` ({"columns": [...], "rows":
-    [[...], ...]}, the headline numbers), ``numbers`` (everything measured, JSON-ready),
-    ``figures``; ``seconds`` of wall time (set by ``run_experiment``); ``variant`` "quick" or "full"."""
+    """An experiment's outcome.
+
+    ``findings`` (sentences), ``table`` ({"columns": [...], "rows": [[...], ...]}, the headline
+    numbers), ``numbers`` (everything measured, JSON-ready), ``figures``; ``seconds`` of wall time (set
+    by ``run_experiment``); ``variant`` "quick" or "full".
+    """
 
     name: str
     title: str
@@ -53,6 +57,7 @@ class ExperimentResult:
     seconds: float = 0.0
 
     def to_json(self) -> dict[str, Any]:
+        """The experiment's JSON document (docs/CONTRACT.md), strict JSON, figures by file name."""
         return json_ready({"name": self.name, "title": self.title, "variant": self.variant, "seconds": self.seconds,
                            "findings": self.findings, "table": self.table, "numbers": self.numbers,
                            "figures": [{"file": figure_file(self.name, f.name), "caption": f.caption}
@@ -60,8 +65,21 @@ class ExperimentResult:
 
 
 def json_ready(value: Any) -> Any:
-    """``value`` with numpy arrays and scalars as lists and Python numbers, tuples as lists, and
-    NaN or ±inf as None (strict JSON has no such numbers)."""
+    """``value`` as strict JSON data.
+
+    Numpy arrays and scalars become lists and Python numbers, tuples lists, and NaN or ±inf None
+    (strict JSON has no such numbers).
+
+    Parameters
+    ----------
+    value : object
+        Nested dicts, lists, tuples, arrays and numbers.
+
+    Returns
+    -------
+    object
+        The same structure, JSON-ready.
+    """
     if isinstance(value, dict):
         return {str(k): json_ready(v) for k, v in value.items()}
     if isinstance(value, (list, tuple, np.ndarray)):
@@ -76,15 +94,46 @@ def json_ready(value: Any) -> Any:
 
 
 def figure_file(experiment: str, figure: str) -> str:
-    """The file name of a figure, ``<experiment>-<figure>.png``."""
+    """The file name of a figure, ``<experiment>-<figure>.png``.
+
+    Parameters
+    ----------
+    experiment, figure : str
+        The names (lower case, digits, hyphens).
+
+    Returns
+    -------
+    str
+        The file name.
+
+    Raises
+    ------
+    ValueError
+        If a name has other characters.
+    """
     if not (_NAME.fullmatch(experiment) and _NAME.fullmatch(figure)):
         raise ValueError(f"experiment and figure names are lower case, digits and hyphens: {experiment!r}, {figure!r}")
     return f"{experiment}-{figure}.png"
 
 
 def figure_png(figure: MplFigure, dpi: int = 100) -> bytes:
-    """A matplotlib ``Figure`` (Agg canvas, no global state; panels spaced by the constrained
-    layout, so that tick labels do not overlap a neighbour) as PNG bytes."""
+    """A matplotlib ``Figure`` as PNG bytes.
+
+    Agg canvas, no global state; panels spaced by the constrained layout, so that tick labels do not
+    overlap a neighbour.
+
+    Parameters
+    ----------
+    figure : matplotlib.figure.Figure
+        The figure.
+    dpi : int
+        Pixels per inch.
+
+    Returns
+    -------
+    bytes
+        PNG.
+    """
     FigureCanvasAgg(figure)
     figure.set_layout_engine("constrained")
     buffer = io.BytesIO()
@@ -93,8 +142,20 @@ def figure_png(figure: MplFigure, dpi: int = 100) -> bytes:
 
 
 def write_result(output: str | Path, result: ExperimentResult) -> Path:
-    """Write ``result``'s PNGs and then its JSON into ``output/experiments/`` (created if missing),
-    each atomically; returns the JSON's path."""
+    """Write ``result``'s PNGs and then its JSON into ``output/experiments/``, each atomically.
+
+    Parameters
+    ----------
+    output : str or Path
+        The output folder (``experiments/`` in it is created if missing).
+    result : ExperimentResult
+        The result.
+
+    Returns
+    -------
+    Path
+        The JSON's path.
+    """
     folder = Path(output) / FOLDER
     folder.mkdir(parents=True, exist_ok=True)
     for figure in result.figures:
@@ -107,9 +168,21 @@ def write_result(output: str | Path, result: ExperimentResult) -> Path:
 
 
 def read_results(output: str | Path) -> list[dict[str, Any]]:
-    """The experiment JSONs in ``output/experiments/`` (sorted by file name), each with its figures'
-    PNG bytes under ``figure["png"]`` (None for a figure whose file is missing or not a PNG).
-    A figure's file is looked up by its bare name inside that folder only."""
+    """The experiment JSONs in ``output/experiments/``, sorted by file name, with their figures' PNG bytes.
+
+    A figure's file is looked up by its bare name inside that folder only.
+
+    Parameters
+    ----------
+    output : str or Path
+        The output folder.
+
+    Returns
+    -------
+    list of dict
+        Each JSON document, with each figure's PNG bytes under ``figure["png"]`` (None for a figure whose
+        file is missing or not a PNG); empty without the folder.
+    """
     folder = Path(output) / FOLDER
     results = []
     for path in sorted(folder.glob("*.json")) if folder.is_dir() else []:

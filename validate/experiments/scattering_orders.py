@@ -1,5 +1,7 @@
-"""Experiment ``scattering-orders``: how much of the sky's radiance is single, double and
-triple-or-higher scattering, against sun elevation and turbidity.
+"""Experiment ``scattering-orders``: the sky's single, double and triple-or-higher scattering.
+
+How much of the sky's radiance is single, double and triple-or-higher scattering, against sun
+elevation and turbidity.
 
 This is the quantity every "multiple scattering approximation" approximates: a model that
 computes single scattering exactly and adds the rest by a cheap term is as good as that term,
@@ -42,15 +44,42 @@ SETTINGS = {"quick": ((2.0, 10.0, 40.0), 32, 256),
 
 
 def with_luminance(image: np.ndarray) -> np.ndarray:
-    """(…, 3) R, G, B → (…, 4) R, G, B, Y (Y the Rec.709 weighting of the three channels)."""
+    """An image with its luminance-like channel: (…, 3) R, G, B → (…, 4) R, G, B, Y.
+
+    Y is the Rec.709 weighting of the three channels.
+
+    Parameters
+    ----------
+    image : numpy.ndarray
+        (…, 3).
+
+    Returns
+    -------
+    numpy.ndarray
+        (…, 4), in the image's units.
+    """
     return np.concatenate([image, sky.luminance_channel(image)], axis=-1)
 
 
 def order_fractions(reference: Reference, weights: np.ndarray, mask: np.ndarray) -> dict[str, np.ndarray]:
-    """Per order (``ORDERS``) its fraction of the radiance over ``mask`` and that fraction's standard
-    error, each (4,) for R, G, B, Y: {"order1": f, "stderr.order1": σ, ...}; and "closure", the
-    relative difference (Σ_k Σ Ω L_k − Σ Ω L)/Σ Ω L with L the reference radiance (0 up to rounding:
-    the orders add up to the radiance)."""
+    """Per order (``ORDERS``) its fraction of the radiance over ``mask`` and that fraction's standard error.
+
+    Parameters
+    ----------
+    reference : Reference
+        A reference with the scattering orders' AOVs.
+    weights : numpy.ndarray
+        (H, W) pixel solid angles Ω (sr).
+    mask : numpy.ndarray
+        (H, W) bool, the region.
+
+    Returns
+    -------
+    dict
+        {"order1": f, "stderr.order1": σ, ...}, each (4,) for R, G, B, Y, dimensionless; and "closure",
+        the relative difference (Σ_k Σ Ω L_k − Σ Ω L)/Σ Ω L with L the reference radiance (0 up to
+        rounding: the orders add up to the radiance).
+    """
     aovs = channel_aovs(reference.channels)
     total = sky.region_mean(with_luminance(reference.radiance.astype(np.float64)), weights, mask)
     found = {}
@@ -63,14 +92,29 @@ def order_fractions(reference: Reference, weights: np.ndarray, mask: np.ndarray)
 
 
 def case_fractions(reference: Reference, case) -> dict[str, dict[str, np.ndarray]]:
-    """``order_fractions`` for each region of ``sky.REGIONS``."""
+    """``order_fractions`` for each region of ``sky.REGIONS``.
+
+    Parameters
+    ----------
+    reference : Reference
+        A reference with the scattering orders' AOVs.
+    case : Case
+        Its latlong Case.
+
+    Returns
+    -------
+    dict
+        region → ``order_fractions``.
+    """
     weights = sky.solid_angles(case)
     return {region: order_fractions(reference, weights, mask) for region, mask in sky.region_masks(case).items()}
 
 
 def _fractions_plot(rows: list[dict], suns: tuple[float, ...]) -> bytes:
-    """Three panels (single, double, triple+), the whole sky's Y fraction against sun elevation,
-    one line per atmosphere."""
+    """Plot of the whole sky's Y fraction per order against sun elevation, one line per atmosphere.
+
+    Three panels: single, double, triple+.
+    """
     figure = MplFigure(figsize=(11, 3.4))
     axes = figure.subplots(1, 3, sharex=True)
     for k, (order, label) in enumerate(zip(ORDERS, ORDER_LABELS)):
@@ -86,8 +130,11 @@ def _fractions_plot(rows: list[dict], suns: tuple[float, ...]) -> bytes:
 
 
 def _zenith_horizon_plot(rows: list[dict], suns: tuple[float, ...]) -> bytes:
-    """Per atmosphere, the single-scattering fraction at the zenith (solid) and the horizon (dashed)
-    in each channel (R, G, B drawn in red, green, blue) against sun elevation."""
+    """Plot of the single-scattering fraction at the zenith and the horizon against sun elevation.
+
+    Per atmosphere, the zenith solid and the horizon dashed, in each channel (R, G, B drawn in red,
+    green, blue).
+    """
     groups = sky.grouped(rows)
     figure = MplFigure(figsize=(3.2 * len(groups), 3.4))
     axes = figure.subplots(1, len(groups), sharey=True, squeeze=False)[0]
@@ -105,7 +152,22 @@ def _zenith_horizon_plot(rows: list[dict], suns: tuple[float, ...]) -> bytes:
 
 
 def run(cache: ReferenceCache, variant: str, progress: sky.Progress) -> ExperimentResult:
-    """Render (or reuse) every Case and measure the order fractions (module docstring)."""
+    """Render (or reuse) every Case and measure the order fractions (module docstring).
+
+    Parameters
+    ----------
+    cache : ReferenceCache
+        The output folder's reference cache (``sky.reference_cache``).
+    variant : str
+        "quick" or "full" (:data:`SETTINGS`).
+    progress : sky.Progress
+        Gets one line per reference.
+
+    Returns
+    -------
+    ExperimentResult
+        The findings, table, numbers and figures (``seconds`` set by ``run_experiment``).
+    """
     suns, width, spp = SETTINGS[variant]
     rows = []
     for preset, turbidity in ATMOSPHERES:
@@ -135,8 +197,20 @@ def run(cache: ReferenceCache, variant: str, progress: sky.Progress) -> Experime
 
 
 def findings(rows: list[dict]) -> list[str]:
-    """Sentences on the measured fractions: the range of the whole sky's single-scattering share per
-    atmosphere, and where it is smallest."""
+    """Sentences on the measured fractions.
+
+    The range of the whole sky's single-scattering share per atmosphere, and where it is smallest.
+
+    Parameters
+    ----------
+    rows : list of dict
+        The experiment's rows (``run``).
+
+    Returns
+    -------
+    list of str
+        The sentences.
+    """
     sentences = []
     for atmosphere, mine in sky.grouped(rows).items():
         single = [r["regions"]["sky"]["order1"][3] for r in mine]

@@ -1,8 +1,9 @@
-"""Experiment ``spectral-vs-rgb``: the error of rendering a sky at three wavelengths instead of
-over the whole spectrum, per Case.
+"""Experiment ``spectral-vs-rgb``: the error of rendering a sky at three wavelengths, not the spectrum.
+
+The error of rendering a sky at three wavelengths instead of over the whole spectrum, per Case.
 
 A real-time model works at three wavelengths (680, 550, 440 nm here, the rgb mode: radiance for
-unit top-of-atmosphere irradiance in each channel, DESIGN.md "Radiometry and units") and turns
+unit top-of-atmosphere irradiance in each channel, ``scenes.case.UNITS``) and turns
 the result into a colour by multiplying each channel by the sun's colour. The same Case rendered
 in spectral mode (5 nm bands over 360–830 nm, the ASTM G173 extraterrestrial sun, reduced to
 CIE XYZ and linear Rec.709) is what that shortcut approximates. The rgb render becomes a colour
@@ -57,8 +58,21 @@ SETTINGS = {"quick": ((5.0, 40.0), 32, 1024),
 
 
 def grey_atmosphere(atmosphere: Atmosphere) -> Atmosphere:
-    """``atmosphere`` with every constituent's scattering and absorption coefficients constant at their
-    :data:`GREY_WAVELENGTH_NM` values (m⁻¹): the same geometry and phase functions, no colour."""
+    """``atmosphere`` with every coefficient constant at its :data:`GREY_WAVELENGTH_NM` value: no colour.
+
+    Every constituent's scattering and absorption coefficients (m⁻¹); the same geometry and phase
+    functions.
+
+    Parameters
+    ----------
+    atmosphere : Atmosphere
+        The atmosphere.
+
+    Returns
+    -------
+    Atmosphere
+        Named ``<name>-grey``.
+    """
     at = np.array([GREY_WAVELENGTH_NM])
     constituents = tuple(replace(c, scattering=ConstantCoefficient(float(c.scattering(at)[0])),
                                  absorption=ConstantCoefficient(float(c.absorption(at)[0])))
@@ -67,16 +81,43 @@ def grey_atmosphere(atmosphere: Atmosphere) -> Atmosphere:
 
 
 def rgb_as_rec709(radiance: np.ndarray) -> np.ndarray:
-    """An rgb-mode image (per unit top-of-atmosphere irradiance at 680/550/440 nm, sr⁻¹) as the
-    colour an engine makes of it: each channel times the G173 sun's linear Rec.709 (W m⁻² sr⁻¹)."""
+    """An rgb-mode image as the colour an engine makes of it: each channel times the G173 sun's Rec.709.
+
+    Parameters
+    ----------
+    radiance : numpy.ndarray
+        (..., 3) per unit top-of-atmosphere irradiance at 680/550/440 nm (sr⁻¹).
+
+    Returns
+    -------
+    numpy.ndarray
+        (..., 3) linear Rec.709 (W m⁻² sr⁻¹).
+    """
     return np.asarray(radiance, dtype=np.float64) * sun_rec709()
 
 
 def comparison(image: np.ndarray, image_stderr: np.ndarray, spectral: Reference, case: Case) -> dict[str, Any]:
-    """``METRICS`` (with ``noise_floor_*`` and ``significant_*``) of the linear Rec.709 ``image``
-    (standard error ``image_stderr``) against the spectral reference of ``case`` over its sky
-    pixels, with the two images' errors combined; and ``luminance_ratio`` ± ``luminance_ratio_stderr``:
-    the solid-angle-weighted mean Y of ``image`` over that of the reference, minus 1."""
+    """``METRICS`` of a linear Rec.709 image against the spectral reference of ``case`` over its sky pixels.
+
+    With ``noise_floor_*`` and ``significant_*``, the two images' errors combined.
+
+    Parameters
+    ----------
+    image : numpy.ndarray
+        (H, W, 3) linear Rec.709 (W m⁻² sr⁻¹).
+    image_stderr : numpy.ndarray
+        Its standard error, same shape and units.
+    spectral : Reference
+        The spectral reference.
+    case : Case
+        Its Case.
+
+    Returns
+    -------
+    dict
+        The quoted metrics, and ``luminance_ratio`` ± ``luminance_ratio_stderr``: the solid-angle-weighted
+        mean Y of ``image`` over that of the reference, minus 1 (dimensionless).
+    """
     directions, valid = scored_pixels(case.camera)
     stderr = np.hypot(spectral.stderr.astype(np.float64), image_stderr)
     metrics = score(image, spectral.radiance, stderr, directions, valid, case.sun_direction, "spectral", flip=False)
@@ -89,8 +130,10 @@ def comparison(image: np.ndarray, image_stderr: np.ndarray, spectral: Reference,
 
 
 def _metrics_plot(rows: list[dict], suns: tuple[float, ...], grey: dict) -> bytes:
-    """rrmse, signed luminance error and mean Δu′v′ against sun elevation, one line per atmosphere,
-    the noise floors dotted, the grey control's luminance error a grey line."""
+    """Plot of rrmse, signed luminance error and mean Δu′v′ against sun elevation.
+
+    One line per atmosphere, the noise floors dotted, the grey control's luminance error a grey line.
+    """
     figure = MplFigure(figsize=(11, 3.4))
     axes = figure.subplots(1, 3, sharex=True)
     for axis, metric, label in zip(axes, ("rrmse", "luminance_err", "delta_uv_mean"),
@@ -112,8 +155,33 @@ def _metrics_plot(rows: list[dict], suns: tuple[float, ...], grey: dict) -> byte
 
 def compared_case(cache, atmosphere: Atmosphere, label: str, sun: float, width: int, spp: int,
                   progress: sky.Progress) -> tuple[dict[str, Any], tuple[str, list]]:
-    """One Case rendered (or reused) in both modes: its row ({"atmosphere", "sun_elevation_deg",
-    "metrics": ``comparison``}) and its row of images for ``image_grid`` (upper hemisphere)."""
+    """One Case rendered (or reused) in both modes.
+
+    Its row ({"atmosphere", "sun_elevation_deg", "metrics": ``comparison``}) and its row of images for
+    ``image_grid`` (upper hemisphere).
+
+    Parameters
+    ----------
+    cache : ReferenceCache
+        The reference cache.
+    atmosphere : Atmosphere
+        The atmosphere.
+    label : str
+        Its name in the rows.
+    sun : float
+        Sun elevation (deg).
+    width : int
+        Latlong width (pixels).
+    spp : int
+        Samples per pixel of each render.
+    progress : sky.Progress
+        Gets one line per reference.
+
+    Returns
+    -------
+    tuple
+        (row, image row).
+    """
     rgb_case = sky.sky_case(atmosphere, sun, width, "rgb")
     spectral_case = dataclasses.replace(rgb_case, mode="spectral")
     rgb = sky.reference(cache, rgb_case, spp, f"{label} sun {sun:+g} rgb", progress)
@@ -128,7 +196,22 @@ def compared_case(cache, atmosphere: Atmosphere, label: str, sun: float, width: 
 
 
 def run(cache: ReferenceCache, variant: str, progress: sky.Progress) -> ExperimentResult:
-    """Render (or reuse) each Case and the grey control in both modes and compare them (module docstring)."""
+    """Render (or reuse) each Case and the grey control in both modes and compare them (module docstring).
+
+    Parameters
+    ----------
+    cache : ReferenceCache
+        The output folder's reference cache (``sky.reference_cache``).
+    variant : str
+        "quick" or "full" (:data:`SETTINGS`).
+    progress : sky.Progress
+        Gets one line per reference.
+
+    Returns
+    -------
+    ExperimentResult
+        The findings, table, numbers and figures (``seconds`` set by ``run_experiment``).
+    """
     suns, width, spp = SETTINGS[variant]
     compared = [compared_case(cache, load_atmosphere(preset, turbidity), atmosphere_name(preset, turbidity), sun,
                               width, spp, progress)
@@ -158,8 +241,20 @@ def run(cache: ReferenceCache, variant: str, progress: sky.Progress) -> Experime
 
 
 def findings(rows: list[dict], grey: dict) -> list[str]:
-    """Sentences on the largest rrmse, luminance and chromaticity errors per atmosphere, and on the
-    grey control."""
+    """Sentences on the largest rrmse, luminance and chromaticity errors per atmosphere, and on the grey control.
+
+    Parameters
+    ----------
+    rows : list of dict
+        The experiment's rows (``run``).
+    grey : dict
+        The grey control's row.
+
+    Returns
+    -------
+    list of str
+        The sentences.
+    """
     g = grey["metrics"]
     sentences = [f"Grey control ({grey['atmosphere']}, sun {grey['sun_elevation_deg']:g}°): luminance error "
                  f"{100 * g['luminance_err']:+.2f} % (whole-sky Y {100 * g['luminance_ratio']:+.2f} ± "

@@ -6,7 +6,7 @@ import math
 import numpy as np
 import pytest
 
-from skyref.atmosphere.models import get_model
+from skyref.validate.registry import get_model
 from skyref.atmosphere.models.base import aerial_in_mode
 from skyref.atmosphere.presets import load_atmosphere
 from skyref.atmosphere.spectrum import SPECTRAL_WAVELENGTHS, cie_xyz, solar_irradiance, xyz_to_rec709

@@ -4,7 +4,7 @@ Tables are built once per module: the default sizes with one scattering order (t
 and transmittance checks, whose errors are the default tables' interpolation and the implementation's
 50-interval trapezoid), and small tables for the scattering-order series, the precomputation's
 texel-exact checks, spectral mode and the presets. The bounds are measured values with a margin (the
-measured figures are in the module docstrings of ``bruneton`` and ``bruneton_tables``).
+measured figures are in ``benchmarks/README.md``, "Model tables: build times and accuracy").
 """
 
 import math

@@ -7,16 +7,12 @@ import numpy as np
 import pytest
 from scipy.integrate import quad
 
-from skyref.atmosphere.atmosphere import Atmosphere, Constituent
-from skyref.atmosphere.coefficients import ConstantCoefficient
-from skyref.atmosphere.density import ExponentialDensity
-from skyref.atmosphere.models import get_model
+from skyref.validate.registry import get_model
 from skyref.atmosphere.models.base import AERIAL, SKY, NotCovered
 from skyref.atmosphere.models.fog import (BEST_FIT, EXP, EXP2, LINEAR, Fog, FogFit, NeedsReference,
                                           default_colour, default_density, fog_transmittance)
 from skyref.atmosphere.models.hoffman_preetham import MODEL as HP
 from skyref.atmosphere.optical_depth import sun_transmittance, view_distance
-from skyref.atmosphere.phase import HenyeyGreenstein, RayleighPhase
 from skyref.atmosphere.presets import load_atmosphere
 from skyref.errors import InputError
 from skyref.scenes.case import Case
@@ -32,12 +28,6 @@ def directions(elevations_deg, azimuths_deg) -> np.ndarray:
 
 
 SKY_VIEWS = directions(np.linspace(0.5, 89.5, 40), np.linspace(0.0, 350.0, 8))
-
-
-def empty_atmosphere() -> Atmosphere:
-    return Atmosphere("empty", 6360e3, 6420e3, 0.1, (
-        Constituent("rayleigh", ExponentialDensity(8e3), ConstantCoefficient(0.0), phase=RayleighPhase()),
-        Constituent("aerosol", ExponentialDensity(1.2e3), ConstantCoefficient(0.0), phase=HenyeyGreenstein(0.8))))
 
 
 def test_registry_and_interface():
@@ -90,15 +80,13 @@ def test_zero_density_passes_the_surface_unchanged(fog):
 
 
 @pytest.mark.parametrize("mode", ["rgb", "spectral"])
-def test_defaults_in_an_empty_atmosphere_are_no_fog(mode):
-    case = Case(empty_atmosphere(), math.radians(30.0), mode=mode)
+def test_defaults_in_an_empty_atmosphere_are_no_fog(mode, void, black_without_air):
+    case = Case(void(BRUNETON, albedo=0.1), math.radians(30.0), mode=mode)
     assert default_density(case) == 0.0
     np.testing.assert_array_equal(default_colour(case), 0.0)
     for fog in (LINEAR, EXP, EXP2):
-        transmittance, inscatter = fog.aerial_perspective(case, SKY_VIEWS, 1e5)
-        np.testing.assert_array_equal(transmittance, 1.0)
-        np.testing.assert_array_equal(inscatter, 0.0)
-        np.testing.assert_array_equal(fog.sky_radiance(case, SKY_VIEWS), 0.0)
+        black_without_air(fog, BRUNETON, SKY_VIEWS, suns=((30.0, 2.0, None),), albedo=0.1, modes=(mode,),
+                          distances=(1e5,))
 
 
 @pytest.mark.parametrize("fog", [Fog("exp", density=3e-5, colour=COLOUR), Fog("exp2", density=3e-5, colour=COLOUR),

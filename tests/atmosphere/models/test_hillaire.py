@@ -1,10 +1,11 @@
 """Hillaire 2020 against exact optical depth, Nishita's exact single scattering and its own limits.
 
 The model reproduces the reference repository's LUT sizes and step counts, so it is not exact: its
-40-step transmittance LUT is off by up to 0.034 in T on earth-bruneton and its sky (4–14 steps)
-by up to 13 % in single scattering (module docstring). The bounds below are those measured
-figures with a small margin, so a wrong mapping or a broken march fails them; that the remainder
-is the step counts is shown by refining them (``test_a_refined_march_converges_to_nishita``).
+40-step transmittance LUT is off by up to 0.034 in T on earth-bruneton and its sky (4–14 steps) by
+up to 13 % in single scattering (``benchmarks/README.md``, "Model tables: build times and
+accuracy"). The bounds below are those measured figures with a small margin, so a wrong mapping or a
+broken march fails them; that the remainder is the step counts is shown by refining them
+(``test_a_refined_march_converges_to_nishita``).
 """
 
 import math

@@ -5,14 +5,10 @@ import math
 import numpy as np
 import pytest
 
-from skyref.atmosphere.atmosphere import Atmosphere, Constituent
-from skyref.atmosphere.coefficients import ConstantCoefficient
-from skyref.atmosphere.density import ExponentialDensity
-from skyref.atmosphere.models import get_model
+from skyref.validate.registry import get_model
 from skyref.atmosphere.models.base import AERIAL, SKY, NotCovered
 from skyref.atmosphere.models.hoffman_preetham import MODEL, HoffmanPreetham
 from skyref.atmosphere.optical_depth import sun_transmittance, view_distance
-from skyref.atmosphere.phase import HenyeyGreenstein, RayleighPhase
 from skyref.atmosphere.presets import load_atmosphere
 from skyref.scenes.case import Case
 from skyref.errors import InputError
@@ -29,14 +25,6 @@ def direction(elevation_deg: float, azimuth_deg: float) -> np.ndarray:
 def directions(elevations_deg, azimuths_deg) -> np.ndarray:
     e, a = np.meshgrid(np.radians(elevations_deg), np.radians(azimuths_deg), indexing="ij")
     return np.stack([np.cos(e) * np.cos(a), np.cos(e) * np.sin(a), np.sin(e)], axis=-1)
-
-
-def empty_atmosphere() -> Atmosphere:
-    """Rayleigh and Mie constituents whose coefficients are all zero."""
-    return Atmosphere("empty", 6360e3, 6420e3, 0.1, (
-        Constituent("rayleigh", ExponentialDensity(8e3), ConstantCoefficient(0.0), phase=RayleighPhase()),
-        Constituent("aerosol", ExponentialDensity(1.2e3), ConstantCoefficient(0.0), ConstantCoefficient(0.0),
-                    phase=HenyeyGreenstein(0.8))))
 
 
 def test_registry_and_interface():
@@ -90,15 +78,10 @@ def test_sky_is_aerial_perspective_of_black_at_the_sky_distance():
 
 
 @pytest.mark.parametrize("mode", ["rgb", "spectral"])
-def test_zero_density_is_black_and_transparent(mode):
-    case = Case(empty_atmosphere(), math.radians(40.0), mode=mode)
+def test_zero_density_is_black_and_transparent(mode, black_without_air):
     views = directions([-20.0, 0.0, 5.0, 45.0, 90.0], [0.0, 90.0, 200.0])
-    np.testing.assert_array_equal(MODEL.sky_radiance(case, views), 0.0)
-    transmittance, inscatter = MODEL.aerial_perspective(case, views, np.full(views.shape[:-1], 3e4))
-    np.testing.assert_allclose(transmittance, 1.0, rtol=1e-13)  # spectral: a ratio of Rec.709 values
-    np.testing.assert_array_equal(inscatter, 0.0)
-    _, far = MODEL.aerial_perspective(case, views, np.inf)
-    np.testing.assert_array_equal(far, 0.0)
+    black_without_air(MODEL, BRUNETON, views, suns=((40.0, 2.0, None),), albedo=0.1, modes=(mode,),
+                      distances=(np.full(views.shape[:-1], 3e4), np.inf))
 
 
 def test_infinitely_far_surface_reaches_the_asymptote():

@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 
 from skyref.atmosphere import load_atmosphere
-from skyref.atmosphere.models import get_model
+from skyref.validate.registry import get_model
 from skyref.atmosphere.models.base import AERIAL, SKY, SUN
 from skyref.atmosphere.models.nishita import MODEL, Nishita1993, single_scattering, sun_transmittance_at
 from skyref.atmosphere.optical_depth import sun_transmittance, transmittance

@@ -1,12 +1,12 @@
 """O'Neil 2005: the demo's shaders line by line, the scale function's fit, exact single scattering.
 
-The model is checked three ways: against a transcription of the demo's four vertex shaders and
-its fragment shader in the demo's own units (inner radius 10, outer 10.25, E_sun = 20), which
-it must reproduce to rounding; its scale function against ``optical_depth.column``, close at
-the chapter's design point and far off at earth-bruneton's scale height (measured, see the
-module docstring); and its sky against ``nishita`` (exact single scattering): within the fit
-error (≤ 3 %) when the ray march is fine, 15 % low (median) with the shaders' 2 samples at the
-design point, and 2–3× off on earth-bruneton.
+The model is checked three ways: against a transcription of the demo's four vertex shaders and its
+fragment shader in the demo's own units (inner radius 10, outer 10.25, E_sun = 20), which it must
+reproduce to rounding; its scale function against ``optical_depth.column``, close at the chapter's
+design point and far off at earth-bruneton's scale height (measured, see ``benchmarks/README.md``,
+"Model tables: build times and accuracy"); and its sky against ``nishita`` (exact single
+scattering): within the fit error (≤ 3 %) when the ray march is fine, 15 % low (median) with the
+shaders' 2 samples at the design point, and 2–3× off on earth-bruneton.
 """
 
 import math
@@ -18,7 +18,7 @@ from scipy.integrate import quad
 
 from skyref.atmosphere.atmosphere import Atmosphere
 from skyref.atmosphere.density import ExponentialDensity, LayeredDensity
-from skyref.atmosphere.models import get_model
+from skyref.validate.registry import get_model
 from skyref.atmosphere.models.base import AERIAL, SKY, SUN, NotCovered
 from skyref.atmosphere.models.nishita import MODEL as NISHITA
 from skyref.atmosphere.models.oneil import (MODEL, Oneil2005, demo_pixel, design_atmosphere, scale,

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from skyref.atmosphere.aerosol import TurbidityAerosol
-from skyref.atmosphere.models import get_model
+from skyref.validate.registry import get_model
 from skyref.atmosphere.models.base import SKY, SUN, NotCovered
 from skyref.atmosphere.models.preetham import (MODEL, daylight_spectral_radiance, perez, perez_coefficients, sky_xyY,
                                                sun_band_transmittance, sun_spectral_transmittance, zenith_chromaticity,
