@@ -277,7 +277,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--memory-child", metavar="INTEGRATOR", help=argparse.SUPPRESS)
     parser.add_argument("--hard", nargs="*", metavar="LABEL",
                         help="also the hard skies (HARD; all, or those labelled, e.g. mars); implies --density")
-    parser.add_argument("--density", action="store_true", help="also time fast-density (the earlier estimator)")
+    parser.add_argument("--density", action="store_true", help="also time fast-density (the σs·T distance proposal)")
     parser.add_argument("--strict", action="store_true", help="exit status 1 if a goal or the memory budget is missed")
     args = parser.parse_args(argv)
     args.density |= args.hard is not None

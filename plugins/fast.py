@@ -136,7 +136,9 @@ from skyref.plugins.phase import JitLobe, MixturePhase, channel_count, channel_m
 from skyref.plugins.sun_columns import SunColumns
 
 PLUGIN = "skyref_fast"
-#: A ground event restarts the path this far (m) above the ground sphere (float64).
+#: A ground event restarts the path this far (m) above the ground sphere (float64): far above the rounding of a
+#: planet-scale radius (1e-9 m), so the continuation never meets the sphere again at t ≈ 0, and far below the
+#: scale heights over which the air's density changes.
 GROUND_OFFSET = 0.05
 #: Gauss–Legendre nodes per piece (pieces have a monotone altitude and no density kink; the error bound
 #: is tested in ``tests/plugins/test_fast.py`` against ``skyref.atmosphere.optical_depth``).

@@ -14,7 +14,12 @@ from contextlib import contextmanager
 from pathlib import Path
 
 from skyref.errors import EXIT_CODES, InputError, Interrupted, interruption
-from skyref.scenes.case import AERIAL_SCENES
+from skyref.scenes.case import AERIAL_SCENES, MODES
+from skyref.scenes.render import DEFAULT_INTEGRATOR, DEFAULT_PASS_SPP
+
+#: ``--integrator``'s choices in the order of its help: ``scenes.sky.INTEGRATORS``, which imports Mitsuba (slow to
+#: load for ``--help``); ``tests/test_cli.py`` checks that the two hold the same names.
+CLI_INTEGRATORS = ("fast", "fast-density", "volpathmis", "volpath")
 
 
 class _Parser(argparse.ArgumentParser):
@@ -478,13 +483,14 @@ def _add_render_options(command: argparse.ArgumentParser) -> None:
                          help="samples per pixel (default 256, aerial: the scene's; unless --target-error)")
     command.add_argument("--target-error", type=float, metavar="REL",
                          help="render passes until the 95th-percentile relative standard error is <= REL")
-    command.add_argument("--pass-spp", type=int, default=64, help="samples per pass (default 64)")
+    command.add_argument("--pass-spp", type=int, default=DEFAULT_PASS_SPP,
+                         help=f"samples per pass (default {DEFAULT_PASS_SPP})")
     command.add_argument("--scheduler", metavar="ADDRESS", help="a dask.distributed scheduler (default: render here)")
     command.add_argument("--job", metavar="DIR",
                          help="job folder of finished passes: rerun to resume (default: OUTPUT.job)")
-    command.add_argument("--mode", choices=("rgb", "spectral"), default="rgb")
-    command.add_argument("--integrator", choices=("fast", "fast-density", "volpathmis", "volpath"), default="fast",
-                         help="skyref's fast integrator (default), the same with its earlier distance proposal "
+    command.add_argument("--mode", choices=MODES, default="rgb")
+    command.add_argument("--integrator", choices=CLI_INTEGRATORS, default=DEFAULT_INTEGRATOR,
+                         help="skyref's fast integrator (default), the same with its σs·T distance proposal "
                               "(fast-density), or Mitsuba's stock volpathmis or volpath (cross-checks)")
     command.add_argument("--aovs", action="store_true",
                          help="with --integrator fast: also write order1/2/3, transmittance, surface, inscatter "

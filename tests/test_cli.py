@@ -190,3 +190,10 @@ def test_render_aerial_writes_the_decomposition(tmp_path):
     assert main(["render", "aerial", "--scene", "terrain", "--atmosphere", "earth-bruneton", "--sun-elevation",
                  "15", "--integrator", "volpathmis", "--spp", "4", "--output", str(tmp_path / "t.exr")]) == 2
     assert sorted(p.name for p in tmp_path.iterdir()) == ["ladder.exr", "ladder.exr.job", "ladder.png"]
+
+
+def test_the_integrator_choices_are_the_scenes_ones():
+    from skyref.cli import CLI_INTEGRATORS
+    from skyref.scenes.sky import INTEGRATORS
+
+    assert sorted(CLI_INTEGRATORS) == sorted(INTEGRATORS)
