@@ -14,6 +14,10 @@ Scattering of Light by Small Particles*, ch. 4). Aerosol coefficients follow as
 Phase functions come back as ``TabulatedPhase`` on angles evenly spaced over
 0–180°. The forward peak of a sphere is about 1/x rad wide (x the size
 parameter), so keep the node spacing 180°/(n_angles − 1) well below it.
+
+The tables carry the sphere's phase matrix as the ratios P12/P11, P33/P11, P34/P11 (``p12``,
+``p33``, ``p34``; P22 = P11, P44 = P33), from the amplitudes S₁, S₂ (``miepython.S1_S2``) by
+Bohren & Huffman 1983, §4.4.4, Eq. 4.77, referred to skyref's frame (``_matrix_elements``).
 """
 
 import math
@@ -150,15 +154,52 @@ def _angles(n_angles: int) -> np.ndarray:
     return np.linspace(0.0, 180.0, _count("mie.n_angles", n_angles, 2))
 
 
-def _unpolarised(radius_um: float, m: complex, wavelength_nm: float, angles: np.ndarray) -> np.ndarray:
-    """Φ(θ) = (|S₁|² + |S₂|²)/2 normalised to ∫Φ dω = 1, sr⁻¹ (Bohren & Huffman ch. 4)."""
+def _matrix_elements(radius_um: float, m: complex, wavelength_nm: float, angles: np.ndarray) -> np.ndarray:
+    """Phase-matrix elements P11, P12, P33, P34 of one sphere at the angles (degrees), sr⁻¹, shape (4, n).
+
+    P11 = Φ = (|S₁|² + |S₂|²)/2, normalised to ∫Φ dω = 1 (miepython's ``norm="one"``), and, in the same
+    units, P12 = (|S₂|² − |S₁|²)/2, P33 = Re(S₂S₁*) and P34 = Im(S₂S₁*) of miepython's amplitudes
+    (Bohren & Huffman 1983, §4.4.4, Eq. 4.77: S11, S12, S33, S34).
+
+    The sign of P34 is skyref's, that is Mitsuba's. miepython (m = n − iκ, fields ∝ exp(+iωt))
+    returns the complex conjugates of Bohren & Huffman's amplitudes (m = n + iκ, exp(−iωt)): its
+    Mie coefficients aₙ, bₙ are theirs and it conjugates the sums. Bohren & Huffman's frame is ours
+    with e₂ = −e⊥ (their e⊥ × e∥ = e_r; our e₂ = d × e₁ = n), so their U is −U and their V,
+    i(E∥E⊥* − E⊥E∥*) with exp(−iωt), is our V: both are > 0 for a field turning from e₂ toward e₁,
+    clockwise seen looking toward the source, as Mitsuba's (its ``linear_retarder(π/2)``, fast axis
+    e₁, turns U = 1 into V = −1, a field turning from e₁ toward e₂; its ``right_circular_polarizer``
+    passes V > 0; Goldstein 2011 and Chipman et al. 2018). Flipping U flips the element that
+    couples U and V: P34 = −S34(B&H) = −Im(S₂S₁*)(B&H) = Im(S₂S₁*)(miepython), which is also
+    ``miepython.phase_matrix``'s [2, 3]. P34 only turns U into V and V into U: light that is
+    unpolarised or linearly polarised (V = 0) gets the same I, Q, U in single scattering whatever its
+    sign, so it does not touch the degree or angle of linear polarisation of single scattering.
+    """
     x = float(size_parameter(radius_um, wavelength_nm))
-    return miepython.i_unpolarized(m, x, np.cos(np.radians(angles)), norm="one")
+    s1, s2 = miepython.S1_S2(m, x, np.cos(np.radians(angles)), norm="one")
+    perpendicular, parallel = np.abs(s1) ** 2, np.abs(s2) ** 2
+    cross = s2 * np.conj(s1)
+    return np.stack([(perpendicular + parallel) / 2, (parallel - perpendicular) / 2, cross.real, cross.imag])
+
+
+def _polarised_table(angles: np.ndarray, elements: np.ndarray) -> TabulatedPhase:
+    """The ``TabulatedPhase`` of elements P11, P12, P33, P34 (shape (4, n), any common scale) at the angles.
+
+    The ratios to P11 are clipped to [−1, 1] against rounding; 0 where P11 = 0.
+    """
+    p11 = elements[0]
+    ratios = np.divide(elements[1:], p11, out=np.zeros_like(elements[1:]), where=p11 > 0)
+    p12, p33, p34 = (tuple(np.clip(r, -1.0, 1.0)) for r in ratios)
+    return TabulatedPhase(tuple(angles), tuple(p11), p12=p12, p33=p33, p34=p34)
 
 
 def mie_phase(radius_um: float, refractive_index: complex, wavelength_nm: float,
               n_angles: int = 1801) -> TabulatedPhase:
-    """Phase function of one sphere for unpolarised light, tabulated.
+    """Phase function and phase matrix of one sphere, tabulated.
+
+    Φ = (|S₁|² + |S₂|²)/2 normalised to ∫Φ dω = 1, with the ratios P12/P11, P33/P11 and P34/P11 of
+    its matrix (``TabulatedPhase.p12``, ``p33``, ``p34``; Bohren & Huffman 1983, §4.4.4, Eq. 4.77;
+    the sign of P34 as in ``_matrix_elements``). A single sphere does not depolarise:
+    P12² + P33² + P34² = P11² to rounding.
 
     Parameters
     ----------
@@ -174,7 +215,7 @@ def mie_phase(radius_um: float, refractive_index: complex, wavelength_nm: float,
     Returns
     -------
     TabulatedPhase
-        Φ at the angles, normalised to ∫Φ dω = 1.
+        Φ (sr⁻¹) at the angles, normalised to ∫Φ dω = 1, and the ratios (dimensionless) there.
 
     Raises
     ------
@@ -182,9 +223,9 @@ def mie_phase(radius_um: float, refractive_index: complex, wavelength_nm: float,
         If the radius, ``n_angles``, the refractive index or the wavelength is out of its range.
     """
     angles = _angles(n_angles)
-    values = _unpolarised(positive("mie.radius_um", radius_um), _index(refractive_index),
-                          wavelength_nm, angles)
-    return TabulatedPhase(tuple(angles), tuple(values))
+    elements = _matrix_elements(positive("mie.radius_um", radius_um), _index(refractive_index),
+                                wavelength_nm, angles)
+    return _polarised_table(angles, elements)
 
 
 def _lognormal_nodes(median_radius_um: float, geometric_std: float,
@@ -249,11 +290,15 @@ def lognormal_mie_cross_sections(median_radius_um: float, geometric_std: float,
 def lognormal_mie_phase(median_radius_um: float, geometric_std: float, refractive_index: complex,
                         wavelength_nm: float, n_angles: int = 1801,
                         n_radii: int = 200) -> TabulatedPhase:
-    """Phase function of a lognormal number distribution of spheres, tabulated.
+    """Phase function and phase matrix of a lognormal number distribution of spheres, tabulated.
 
     Median radius r_m in µm, geometric standard deviation σg > 1; each sphere is weighted by
     number × scattering cross-section: Φ̄(μ) = ∫n(r)σ_sca(r)Φ(μ; r)dr / ∫n(r)σ_sca(r)dr.
     Radii whose weight is below ``NEGLIGIBLE_WEIGHT`` (1e-9) of the largest are left out.
+    The other elements P12, P33, P34 of each sphere (``mie_phase``) are averaged with the same
+    weights, P̄ij = ∫n σ_sca Pij dr / ∫n σ_sca dr, and the table holds their ratios to P̄11
+    (Hansen & Travis 1974, Space Sci. Rev. 16, 527, §2); the mixture depolarises:
+    P̄12² + P̄33² + P̄34² ≤ P̄11².
 
     Each radius costs one Mie phase evaluation, so ``n_radii`` is kept modest. With
     the default, ⟨μ⟩ is within 1e-4 of a converged rule for r_m = 0.2 µm, σg = 1.6,
@@ -279,7 +324,7 @@ def lognormal_mie_phase(median_radius_um: float, geometric_std: float, refractiv
     Returns
     -------
     TabulatedPhase
-        Φ̄ at the angles, normalised to ∫Φ̄ dω = 1.
+        Φ̄ (sr⁻¹) at the angles, normalised to ∫Φ̄ dω = 1, and the ratios P̄ij/P̄11 (dimensionless) there.
 
     Raises
     ------
@@ -290,5 +335,5 @@ def lognormal_mie_phase(median_radius_um: float, geometric_std: float, refractiv
     radii, weights = _lognormal_nodes(median_radius_um, geometric_std, n_radii)
     weights = weights * mie_cross_sections(radii, m, wavelength_nm)[1]
     keep = weights > NEGLIGIBLE_WEIGHT * weights.max()
-    values = sum(w * _unpolarised(r, m, wavelength_nm, angles) for r, w in zip(radii[keep], weights[keep]))
-    return TabulatedPhase(tuple(angles), tuple(values))
+    elements = sum(w * _matrix_elements(r, m, wavelength_nm, angles) for r, w in zip(radii[keep], weights[keep]))
+    return _polarised_table(angles, elements)

@@ -20,18 +20,25 @@ against an array namespace ``xp`` (``skyref.atmosphere.arrays``: numpy or Dr.Jit
 - ``phase.sample(u)``: (μ, pdf) in numpy; ``phase.pdf(mu)``: that pdf;
 - ``phase.mean_cosine``: ⟨μ⟩ = 2π∫Φ(μ) μ dμ; ``phase.isotropic``: Φ is the same everywhere;
   ``phase.lobe_asymmetry``: g of the Henyey–Greenstein lobe of its forward peak, or None;
+- ``matrix(xp, mu)``: the phase matrix (``PhaseMatrix``: P11 = Φ, P12, P22, P33, P34, P44, sr⁻¹)
+  that scatters Stokes vectors (``skyref.atmosphere.stokes`` for the frames): Rayleigh's own
+  (Hansen & Travis 1974); for a phase function that defines no polarisation (Henyey–Greenstein,
+  Cornette–Shanks, isotropic, a scalar table) Φ times the identity: it creates no polarisation and
+  keeps the polarisation it is given, as a large sphere does at the small angles where a
+  forward-peaked phase function scatters most of its light; a ``TabulatedPhase`` with the ratios
+  ``p12``, ``p33``, ``p34`` (a Mie table, ``skyref.atmosphere.mie``) has a sphere's matrix;
 - ``phase.to_dict()``: its TOML table, read back by ``phase_from_dict``.
 
 A new phase function is one frozen dataclass subclassing ``PhaseFunction`` with its TOML type as
 ``kind`` (``class Foo(PhaseFunction, kind="foo")``): defining it registers it in ``PHASES``, so
-the TOML loader and the plugins take it. ``TabulatedPhase`` is the exception: numpy here,
-float64 tables in Dr.Jit (``skyref.plugins.phase.JitTable``).
+the TOML loader and the plugins take it. ``TabulatedPhase`` looks its table up in float64 in
+both namespaces (closely spaced forward nodes keep their spacing).
 """
 
 import math
 from dataclasses import asdict, dataclass
 from functools import cached_property
-from typing import Any, ClassVar
+from typing import Any, ClassVar, NamedTuple
 
 import numpy as np
 
@@ -46,6 +53,13 @@ INV_FOUR_PI = 1 / (4 * np.pi)
 #: ``phase_from_dict`` gives back an equal table (rescaling by 1 ± rounding would change its last bits).
 NORMALISED_TOLERANCE = 1e-12
 
+#: A table's polarisation ratios may pass their bounds, |ratio| ≤ 1 and P12² + P33² + P34² ≤ P11², by this
+#: much (rounding in the amplitudes they were computed from).
+POLARISATION_TOLERANCE = 1e-9
+
+#: The ``TabulatedPhase`` fields of its polarisation ratios P12/P11, P33/P11, P34/P11.
+POLARISATION_FIELDS = ("p12", "p33", "p34")
+
 #: The phase function classes by TOML ``type``, filled by defining ``PhaseFunction`` subclasses.
 PHASES: dict[str, type] = {}
 
@@ -53,6 +67,23 @@ PHASES: dict[str, type] = {}
 def _array(x: np.ndarray) -> np.ndarray:
     """``x`` as a float64 numpy array."""
     return np.asarray(x, dtype=float)
+
+
+class PhaseMatrix(NamedTuple):
+    """The six independent elements (sr⁻¹) of a phase matrix, Stokes vectors referred to the scattering plane.
+
+    The symmetry is that of randomly oriented, mirror-symmetric scatterers:
+    F = [[P11, P12, 0, 0], [P12, P22, 0, 0], [0, 0, P33, P34], [0, 0, −P34, P44]] (Hansen & Travis
+    1974, Space Sci. Rev. 16, 527, §2); P11 = Φ, so ∫P11 dω = 1. The Stokes reference vector
+    of the incident and of the scattered light lies in the scattering plane (``skyref.atmosphere.stokes``).
+    """
+
+    p11: Any
+    p12: Any
+    p22: Any
+    p33: Any
+    p34: Any
+    p44: Any
 
 
 class PhaseFunction:
@@ -172,6 +203,29 @@ class PhaseFunction:
             The pdf (sr⁻¹; over μ alone 2π times it), the shape of ``mu``.
         """
         return self.sampling_pdf(NUMPY, _array(mu))
+
+    def matrix(self, xp, mu) -> PhaseMatrix:
+        """Phase matrix for a phase function that defines no polarisation: Φ times the identity.
+
+        It creates no polarisation (P12 = 0) and keeps the polarisation it is given (P22 = P33 =
+        P44 = P11, P34 = 0), as a large sphere does at the small scattering angles where a
+        forward-peaked phase function scatters most of its light.
+
+        Parameters
+        ----------
+        xp : namespace
+            Array namespace (``skyref.atmosphere.arrays``): ``NUMPY`` or ``drjit_namespace()``.
+        mu : array
+            Cosines μ of the scattering angle, in [−1, 1], an array of ``xp``.
+
+        Returns
+        -------
+        PhaseMatrix
+            The elements (sr⁻¹), arrays of ``xp`` of μ's shape.
+        """
+        phi = self.value(xp, mu)
+        zero = 0 * phi
+        return PhaseMatrix(phi, zero, phi, phi, zero, phi)
 
     @property
     def mean_cosine(self) -> float:
@@ -325,6 +379,35 @@ class RayleighPhase(PhaseFunction, kind="rayleigh"):
         q = 1 + p - 8 * (1 + 2 * gamma) * u / (1 - gamma)
         root = math.sqrt(p / 3)
         return xp.clip(-2 * root * xp.sinh(xp.asinh(1.5 * q / (p * root)) / 3), -1.0, 1.0)
+
+    def matrix(self, xp, mu) -> PhaseMatrix:
+        """Rayleigh's phase matrix with depolarisation ρ (Hansen & Travis 1974, Eq. 2.15, divided by 4π).
+
+        With Δ = (1−ρ)/(1+ρ/2) and Δ' = (1−2ρ)/(1−ρ):
+        P11 = [¾Δ(1+μ²) + 1 − Δ]/(4π) (= Φ), P12 = −¾Δ(1−μ²)/(4π), P22 = ¾Δ(1+μ²)/(4π),
+        P33 = (3/2)Δμ/(4π), P44 = (3/2)ΔΔ'μ/(4π), P34 = 0. Unpolarised light scattered at 90° is
+        polarised perpendicular to the scattering plane with degree −P12/P11 = (1−ρ)/(1+ρ).
+
+        Parameters
+        ----------
+        xp : namespace
+            Array namespace (``skyref.atmosphere.arrays``): ``NUMPY`` or ``drjit_namespace()``.
+        mu : array
+            Cosines μ of the scattering angle, in [−1, 1], an array of ``xp``.
+
+        Returns
+        -------
+        PhaseMatrix
+            The elements (sr⁻¹), arrays of ``xp`` of μ's shape.
+        """
+        rho = self.depolarisation
+        delta = (1 - rho) / (1 + rho / 2)
+        delta_prime = (1 - 2 * rho) / (1 - rho)
+        scale = INV_FOUR_PI * 0.75 * delta
+        p22 = scale * (1 + mu * mu)
+        p33 = 2 * scale * mu
+        return PhaseMatrix(p22 + INV_FOUR_PI * (1 - delta), -scale * (1 - mu * mu), p22, p33, 0 * mu,
+                           delta_prime * p33)
 
     @property
     def mean_cosine(self) -> float:
@@ -527,7 +610,7 @@ class IsotropicPhase(PhaseFunction, kind="isotropic"):
 
 @dataclass(frozen=True)
 class TabulatedPhase(PhaseFunction, kind="tabulated"):
-    """A measured or computed (e.g. Mie) phase function given at scattering angles.
+    """A measured or computed (e.g. Mie) phase function given at scattering angles, optionally polarising.
 
     ``angles`` are in degrees, strictly increasing from 0 to 180; ``values`` (≥ 0, any
     scale) are Φ at those angles. Between the nodes Φ is linear in μ = cos θ. The
@@ -535,13 +618,25 @@ class TabulatedPhase(PhaseFunction, kind="tabulated"):
     piecewise-linear function is ∫Φ dω = 1 (a table already normalised to
     ``NORMALISED_TOLERANCE`` is kept as given, so ``to_dict`` → ``phase_from_dict`` gives
     back an equal table).
+
+    ``p12``, ``p33`` and ``p34``, given together or not at all, are the ratios P12/P11, P33/P11
+    and P34/P11 (dimensionless) at the same angles of a scatterer with the symmetry of a sphere,
+    P22 = P11 and P44 = P33 (Bohren & Huffman 1983, *Absorption and Scattering of Light by Small
+    Particles*, §4.4.4, Eq. 4.77; the frame of ``PhaseMatrix``). Each lies in [−1, 1] and
+    (P12² + P33² + P34²)/P11² ≤ 1 (Hovenier, van der Mee & Domke 2004, §2.7), both to
+    ``POLARISATION_TOLERANCE``; equality is a single sphere, less a mixture. The ratios are linear
+    in μ between the nodes, so the inequality holds there too (the unit ball is convex). Without
+    them (None) the matrix is Φ times the identity (``PhaseFunction.matrix``).
     """
 
     angles: tuple[float, ...]
     values: tuple[float, ...]
+    p12: tuple[float, ...] | None = None
+    p33: tuple[float, ...] | None = None
+    p34: tuple[float, ...] | None = None
 
     def __post_init__(self):
-        """Check the table (InputError) and normalise it to ∫Φ dω = 1."""
+        """Check the table and its ratios (InputError) and normalise it to ∫Φ dω = 1."""
         angles, values = table("phase.angles", self.angles, "phase.values", self.values)
         if angles[0] != 0 or angles[-1] != 180:
             raise InputError("phase.angles", list(self.angles), "must run from 0 to 180 degrees")
@@ -553,6 +648,8 @@ class TabulatedPhase(PhaseFunction, kind="tabulated"):
             values = tuple(v / total for v in values)
         object.__setattr__(self, "angles", angles)
         object.__setattr__(self, "values", values)
+        for name, ratios in zip(POLARISATION_FIELDS, _ratio_tables(self.p12, self.p33, self.p34, angles)):
+            object.__setattr__(self, name, ratios)
 
     @cached_property
     def _table(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -560,6 +657,32 @@ class TabulatedPhase(PhaseFunction, kind="tabulated"):
         mu, phi = _nodes(self.angles, self.values)
         cdf = np.concatenate([[0.0], np.cumsum(2 * np.pi * _segment_integrals(mu, phi))])
         return mu, phi, cdf
+
+    @cached_property
+    def _ratios(self) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+        """P12/P11, P33/P11 and P34/P11 at the nodes μ_i (ascending), or None without them."""
+        if self.p12 is None:
+            return None
+        return tuple(np.asarray(r, dtype=float)[::-1] for r in (self.p12, self.p33, self.p34))
+
+    @property
+    def polarising(self) -> bool:
+        """True where the table has the ratios ``p12``, ``p33``, ``p34``."""
+        return self.p12 is not None
+
+    def _segment(self, xp, mu):
+        """Index i of the node interval holding μ and the fraction t ∈ [0, 1] of the way across it."""
+        nodes = self._table[0]
+        x = xp.clip(xp.wide(mu), -1.0, 1.0)
+        i = xp.interval(nodes, x)
+        m0, m1 = xp.lookup(nodes, i), xp.lookup(nodes, i + 1)
+        return i, xp.clip((x - m0) / (m1 - m0), 0.0, 1.0)
+
+    @staticmethod
+    def _linear(xp, column: np.ndarray, i, t):
+        """The column's values linear between the nodes i and i + 1, at the fraction t."""
+        y0, y1 = xp.lookup(column, i), xp.lookup(column, i + 1)
+        return y0 + t * (y1 - y0)
 
     def value(self, xp, mu):
         """Tabulated phase function Φ(μ), linear in μ between the nodes.
@@ -579,12 +702,35 @@ class TabulatedPhase(PhaseFunction, kind="tabulated"):
         array
             Φ(μ) (sr⁻¹), a float64 array of ``xp`` of μ's shape.
         """
-        nodes, phi, _ = self._table
-        x = xp.clip(xp.wide(mu), -1.0, 1.0)
-        i = xp.interval(nodes, x)
-        m0, m1 = xp.lookup(nodes, i), xp.lookup(nodes, i + 1)
-        p0, p1 = xp.lookup(phi, i), xp.lookup(phi, i + 1)
-        return p0 + xp.clip((x - m0) / (m1 - m0), 0.0, 1.0) * (p1 - p0)
+        i, t = self._segment(xp, mu)
+        return self._linear(xp, self._table[1], i, t)
+
+    def matrix(self, xp, mu) -> PhaseMatrix:
+        """Phase matrix of the table: Φ times the ratios, each linear in μ between the nodes.
+
+        P11 = P22 = Φ, P12 = Φ·(P12/P11), P33 = P44 = Φ·(P33/P11), P34 = Φ·(P34/P11) (the
+        symmetry of a sphere: Bohren & Huffman 1983, §4.4.4), with Φ from ``value`` and the ratios
+        interpolated like it, in float64 in either namespace. Without ratios, Φ times the identity
+        (``PhaseFunction.matrix``).
+
+        Parameters
+        ----------
+        xp : namespace
+            Array namespace (``skyref.atmosphere.arrays``): ``NUMPY`` or ``drjit_namespace()``.
+        mu : array
+            Cosines μ of the scattering angle, in [−1, 1], an array of ``xp``.
+
+        Returns
+        -------
+        PhaseMatrix
+            The elements (sr⁻¹), float64 arrays of ``xp`` of μ's shape.
+        """
+        if self._ratios is None:
+            return super().matrix(xp, mu)
+        i, t = self._segment(xp, mu)
+        phi = self._linear(xp, self._table[1], i, t)
+        p12, p33, p34 = (phi * self._linear(xp, ratio, i, t) for ratio in self._ratios)
+        return PhaseMatrix(phi, p12, phi, p33, p34, p33)
 
     def cosine(self, xp, u):
         """Cosine μ drawn by exact inversion of the piecewise-quadratic CDF.
@@ -626,6 +772,43 @@ class TabulatedPhase(PhaseFunction, kind="tabulated"):
         mu, phi, _ = self._table
         m0, m1, p0, p1 = mu[:-1], mu[1:], phi[:-1], phi[1:]
         return float(2 * np.pi * np.sum((m1 - m0) * (p0 * (2 * m0 + m1) + p1 * (m0 + 2 * m1)) / 6))
+
+    def to_dict(self) -> dict[str, Any]:
+        """The TOML table: the type, the angles and values, and the ratios where given (TOML has no null)."""
+        return {k: v for k, v in super().to_dict().items() if v is not None}
+
+
+def _ratio_tables(p12: Any, p33: Any, p34: Any, angles: tuple[float, ...]) -> tuple[tuple[float, ...] | None, ...]:
+    """The ratios P12/P11, P33/P11, P34/P11 as float tuples, one per angle, checked (InputError), or all None.
+
+    All three or none; each finite, of one value per angle, in [−1, 1]; their squares summing to at
+    most 1; both bounds to ``POLARISATION_TOLERANCE``.
+    """
+    given = [name for name, r in zip(POLARISATION_FIELDS, (p12, p33, p34)) if r is not None]
+    if not given:
+        return None, None, None
+    if len(given) < 3:
+        missing = next(name for name in POLARISATION_FIELDS if name not in given)
+        raise InputError(f"phase.{missing}", None, "must be given with the other ratios (p12, p33, p34: all or none)")
+    n, checked = len(angles), []
+    for name, ratios in zip(POLARISATION_FIELDS, (p12, p33, p34)):
+        field = f"phase.{name}"
+        if isinstance(ratios, str | bytes) or not hasattr(ratios, "__len__"):
+            raise InputError(field, ratios, "must be a list of numbers, one per angle")
+        r = tuple(finite(field, x) for x in ratios)
+        if len(r) != n:
+            raise InputError(field, list(ratios), f"needs one value per angle ({n})")
+        outside = [k for k, x in enumerate(r) if abs(x) > 1 + POLARISATION_TOLERANCE]
+        if outside:
+            k = outside[0]
+            raise InputError(field, r[k], f"at {angles[k]!r} degrees: must lie in [-1, 1] (a ratio to P11)")
+        checked.append(r)
+    squares = np.sum(np.square(checked), axis=0)
+    if np.any(squares > 1 + POLARISATION_TOLERANCE):
+        k = int(np.argmax(squares))
+        raise InputError("phase.p12", checked[0][k], f"with p33 = {checked[1][k]!r} and p34 = {checked[2][k]!r} at "
+                         f"{angles[k]!r} degrees, p12² + p33² + p34² = {squares[k]:.9g} must not exceed 1")
+    return tuple(checked)
 
 
 def _nodes(angles: tuple[float, ...], values: tuple[float, ...]) -> tuple[np.ndarray, np.ndarray]:

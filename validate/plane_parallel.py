@@ -61,7 +61,7 @@ Phase = Callable[[np.ndarray], np.ndarray]
 MODE_FLOOR = 1e-10
 #: Orders after which ``solve`` gives up with a RuntimeError rather than loop on a slab that does not converge.
 MAX_ORDERS = 5000
-#: Depth levels per stacked matrix product (``_mode_products``): OpenBLAS runs a product of fewer than
+#: Depth levels per stacked matrix product (``mode_products``): OpenBLAS runs a product of fewer than
 #: 4·65536 multiply-adds on one thread, and its threads, spinning, make a threaded one slower when the
 #: machine's other cores are busy.
 LEVEL_BLOCK = 32
@@ -193,18 +193,18 @@ def _mode_count(modes: list[np.ndarray]) -> int:
     return int(np.nonzero(peak > MODE_FLOOR * peak[0])[0].max()) + 1
 
 
-def _mode_products(kernel: np.ndarray, field: np.ndarray) -> np.ndarray:
+def mode_products(kernel: np.ndarray, field: np.ndarray) -> np.ndarray:
     """kernel^m @ field^m for every mode m: (modes, rows, n) @ (modes, n, levels), ``LEVEL_BLOCK`` levels at a time."""
     blocks = range(0, field.shape[-1], LEVEL_BLOCK)
     return np.concatenate([kernel @ field[..., k:k + LEVEL_BLOCK] for k in blocks], axis=-1)
 
 
-def _attenuation(step: np.ndarray, mu: np.ndarray) -> np.ndarray:
+def attenuation(step: np.ndarray, mu: np.ndarray) -> np.ndarray:
     """e^{−Δ/μ} per direction and interval, shape (len(mu), len(step))."""
     return np.exp(-step[None, :] / mu[:, None])
 
 
-def _linear_weights(step: np.ndarray, mu: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def linear_weights(step: np.ndarray, mu: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """(near, far) weights of ∫_0^Δ J(s) e^{−s/μ} ds/μ for J linear from J_near (s = 0) to J_far (s = Δ).
 
     With x = Δ/μ, far = (1 − e^{−x} − x e^{−x})/x and near = 1 − e^{−x} − far.
@@ -215,7 +215,7 @@ def _linear_weights(step: np.ndarray, mu: np.ndarray) -> tuple[np.ndarray, np.nd
     return loss - far, far
 
 
-def _march(transmission: np.ndarray, sources: np.ndarray, start: np.ndarray, upward: bool) -> np.ndarray:
+def march(transmission: np.ndarray, sources: np.ndarray, start: np.ndarray, upward: bool) -> np.ndarray:
     """Radiance at every level from I(next) = I(previous)·transmission + source.
 
     Interval by interval from the bottom (upward) or the top; shapes (..., n, K) → (..., n, K + 1).
@@ -239,7 +239,7 @@ class _Grid:
     step: np.ndarray
 
 
-def _grid(slab: Slab, max_step: float) -> _Grid:
+def grid(slab: Slab, max_step: float) -> _Grid:
     """Each layer cut into at least 2 equal intervals of at most ``max_step``."""
     edges, owners = [0.0], []
     for index, layer in enumerate(slab.layers):
@@ -261,7 +261,7 @@ class PlaneParallelSolution:
         x, w = np.polynomial.legendre.leggauss(streams)
         self.mu, self.weights = 0.5 * (x + 1), 0.5 * w        # Gauss on (0, 1), Σ w = 1
         self.u = np.concatenate([self.mu, -self.mu])           # up, then down
-        self.grid = _grid(slab, max_step)
+        self.grid = grid(slab, max_step)
         self.phases, strength = slab.scatterers()
         self.strength = strength[:, self.grid.layer]                 # s_c per interval
         self.kernels = [_phase_modes(phase, self.u, self.u, azimuths) for phase in self.phases]
@@ -287,8 +287,8 @@ class PlaneParallelSolution:
             exprel(-g.step * (1 / mu[:, None] - 1 / mu0))
         start = np.zeros(up.shape[:-1])
         start[0] = slab.ground_albedo / np.pi * mu0 * np.exp(-slab.optical_depth / mu0)
-        transmission = _attenuation(g.step, mu)
-        return _march(transmission, up, start, True), _march(transmission, down, np.zeros_like(start), False)
+        transmission = attenuation(g.step, mu)
+        return march(transmission, up, start, True), march(transmission, down, np.zeros_like(start), False)
 
     def _first_order_nodes(self) -> np.ndarray:
         """I_1^m at the nodes and levels, shape (modes, 2·streams, K + 1)."""
@@ -312,7 +312,7 @@ class PlaneParallelSolution:
         top = np.zeros((self.modes, kernels[0].shape[1], len(self.grid.step)))
         bottom = np.zeros_like(top)
         for kernel, strength in zip(kernels, self.strength):
-            levels = _mode_products(kernel * weights, node_field)
+            levels = mode_products(kernel * weights, node_field)
             top += strength * levels[..., :-1]
             bottom += strength * levels[..., 1:]
         return top, bottom
@@ -330,12 +330,12 @@ class PlaneParallelSolution:
         """
         n, step = len(mu), self.grid.step
         top, bottom = self._sources(kernels, node_field)
-        near, far = _linear_weights(step, mu)
-        transmission = _attenuation(step, mu)
+        near, far = linear_weights(step, mu)
+        transmission = attenuation(step, mu)
         start = np.zeros((self.modes, n))
         start[0] = self._ground_term(node_field)
-        upward = _march(transmission, top[:, :n] * near + bottom[:, :n] * far, start, True)
-        downward = _march(transmission, bottom[:, n:] * near + top[:, n:] * far, np.zeros((self.modes, n)), False)
+        upward = march(transmission, top[:, :n] * near + bottom[:, :n] * far, start, True)
+        downward = march(transmission, bottom[:, n:] * near + top[:, n:] * far, np.zeros((self.modes, n)), False)
         return upward, downward
 
     def _orders(self, tolerance: float) -> np.ndarray:

@@ -1,12 +1,14 @@
 """Mie theory: published values, the large- and small-particle limits, size distributions."""
 
+import miepython
 import numpy as np
 import pytest
 from scipy import integrate
 
+from skyref.atmosphere.arrays import NUMPY
 from skyref.atmosphere.mie import (lognormal_mie_cross_sections, lognormal_mie_phase, mie_cross_sections,
                                    mie_efficiencies, mie_phase, size_parameter)
-from skyref.atmosphere.phase import RayleighPhase, TabulatedPhase
+from skyref.atmosphere.phase import RayleighPhase, TabulatedPhase, phase_from_dict
 from skyref.errors import InputError
 
 
@@ -40,6 +42,79 @@ def test_small_sphere_phase_is_rayleigh():
     phase = mie_phase(0.001, 1.5, 550.0, n_angles=181)
     mu = np.cos(np.radians(phase.angles))
     np.testing.assert_allclose(phase.values, RayleighPhase()(mu), rtol=1e-3)
+
+
+def ratios(phase: TabulatedPhase) -> np.ndarray:
+    """P12/P11, P33/P11, P34/P11 of a table at its angles, shape (3, n)."""
+    return np.array([phase.p12, phase.p33, phase.p34])
+
+
+def test_small_sphere_matrix_is_rayleigh_without_depolarisation():
+    """x ≪ 1: −P12/P11 = (1−μ²)/(1+μ²), P33/P11 = 2μ/(1+μ²), P34 = 0, to O(x²)."""
+    x = float(size_parameter(0.001, 550.0))
+    phase = mie_phase(0.001, 1.5 - 0.01j, 550.0, n_angles=19)
+    mu = np.cos(np.radians(phase.angles))
+    p12, p33, p34 = ratios(phase)
+    np.testing.assert_allclose(-p12, (1 - mu ** 2) / (1 + mu ** 2), atol=x ** 2)
+    np.testing.assert_allclose(p33, 2 * mu / (1 + mu ** 2), atol=x ** 2)
+    np.testing.assert_allclose(p34, 0.0, atol=x ** 2)
+    rayleigh = RayleighPhase(0.0).matrix(NUMPY, mu)       # and so the matrix, P11 aside (a coarse table's scale)
+    mie = phase.matrix(NUMPY, mu)
+    np.testing.assert_allclose(np.array(mie) / mie.p11, np.array(rayleigh) / rayleigh.p11, atol=x ** 2)
+
+
+@pytest.mark.parametrize("radius, m", [(0.05, 1.33), (0.5, 1.5 - 0.01j), (1.2, 1.45 - 0.1j)])
+def test_one_sphere_does_not_depolarise(radius, m):
+    """A single sphere is a pure scatterer: P12² + P33² + P34² = P11², to rounding."""
+    r = ratios(mie_phase(radius, m, 550.0, n_angles=37))
+    np.testing.assert_allclose(np.sum(r ** 2, axis=0), 1.0, atol=1e-12)
+    assert np.all(np.abs(r) <= 1)
+    np.testing.assert_allclose(r[:, [0, -1]], [[0, 0], [1, -1], [0, 0]], atol=1e-12)  # forward, back: S₁ = ±S₂
+
+
+def bohren_huffman_amplitudes(m: complex, x: float, mu: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """S₁, S₂ of Bohren & Huffman 1983 (Eq. 4.74, fields ∝ exp(−iωt)) from miepython's aₙ, bₙ,
+    with their πₙ, τₙ recurrences (§4.8): no miepython sum, no conjugation."""
+    a, b = miepython.an_bn(m, x)
+    s1, s2 = np.zeros_like(mu, dtype=complex), np.zeros_like(mu, dtype=complex)
+    pi_before, pi_n = np.zeros_like(mu), np.ones_like(mu)
+    for n in range(1, len(a) + 1):
+        tau_n = n * mu * pi_n - (n + 1) * pi_before
+        scale = (2 * n + 1) / (n * (n + 1))
+        s1 += scale * (a[n - 1] * pi_n + b[n - 1] * tau_n)
+        s2 += scale * (a[n - 1] * tau_n + b[n - 1] * pi_n)
+        pi_before, pi_n = pi_n, ((2 * n + 1) * mu * pi_n - (n + 1) * pi_before) / n
+    return s1, s2
+
+
+def test_matrix_is_bohren_and_huffmans_in_skyrefs_frame():
+    """P12, P33 are B&H's S12, S33 over S11 (Eq. 4.77); P34 = −S34 because B&H's e⊥ is −e₂ (their U is
+    −U, their V ours). From miepython's conjugated amplitudes it is Im(S₂S₁*), miepython.phase_matrix's [2, 3]."""
+    m, radius = 1.5 - 0.02j, 0.4
+    phase = mie_phase(radius, m, 550.0, n_angles=13)
+    mu = np.cos(np.radians(phase.angles))
+    s1, s2 = bohren_huffman_amplitudes(m, float(size_parameter(radius, 550.0)), mu)
+    s11 = (abs(s2) ** 2 + abs(s1) ** 2) / 2
+    expected = np.array([(abs(s2) ** 2 - abs(s1) ** 2) / 2, (s2 * s1.conj()).real, -(s2 * s1.conj()).imag]) / s11
+    np.testing.assert_allclose(ratios(phase), expected, atol=1e-12)
+    assert np.ptp(expected[2]) > 0.1                        # P34 is not negligible here: the sign is tested
+    theirs = miepython.phase_matrix(m, float(size_parameter(radius, 550.0)), mu, norm="one")
+    np.testing.assert_allclose(ratios(phase)[2], theirs[2, 3] / theirs[0, 0], atol=1e-12)
+
+
+def test_lognormal_average_depolarises_and_keeps_its_ratios_bounded():
+    phase = lognormal_mie_phase(MEDIAN, GSTD, M, WAVELENGTH, n_angles=19, n_radii=40)
+    r = ratios(phase)
+    squares = np.sum(r ** 2, axis=0)
+    assert np.all(np.abs(r) <= 1) and np.all(squares <= 1 + 1e-12)
+    assert squares.min() < 0.9                              # a mixture depolarises light scattered sideways
+    np.testing.assert_allclose(squares[[0, -1]], 1.0, atol=1e-12)   # but not forward or backward
+    assert phase_from_dict(phase.to_dict()) == phase
+
+
+def test_narrow_lognormal_matrix_tends_to_one_sphere():
+    narrow = lognormal_mie_phase(0.2, 1.001, 1.5 - 0.01j, 550.0, n_angles=19, n_radii=20)
+    np.testing.assert_allclose(ratios(narrow), ratios(mie_phase(0.2, 1.5 - 0.01j, 550.0, n_angles=19)), atol=1e-4)
 
 
 def test_phase_is_a_normalised_table_with_the_mie_asymmetry():

@@ -1,18 +1,24 @@
 """Phase functions: normalisation, sampling against the pdf, convention, tables, bad input."""
 
+import tomllib
 from fractions import Fraction
 
 import numpy as np
 import pytest
+import tomli_w
 from scipy import integrate, stats
 
 from skyref.atmosphere import phase as phase_module
+from skyref.atmosphere.arrays import NUMPY, drjit_namespace
 from skyref.atmosphere.phase import (CornetteShanks, HenyeyGreenstein, IsotropicPhase, PhaseFunction, RayleighPhase,
                                      TabulatedPhase, phase_from_dict)
 from skyref.errors import InputError
 
 G_VALUES = (-0.99, -0.95, -0.5, 0.0, 0.3, 0.8, 0.95, 0.99)
 TABLE = TabulatedPhase((0, 30, 90, 120, 180), (5, 1, 0, 0, 2))
+#: A table with polarisation ratios: P12/P11, P33/P11, P34/P11 at its angles, squares summing to ≤ 1.
+POLARISED = TabulatedPhase((0, 60, 120, 180), (4, 1, 1, 2), p12=(0, -0.5, -0.3, 0), p33=(1, 0.6, -0.2, -1),
+                           p34=(0, 0.2, -0.1, 0))
 
 PHASES = [IsotropicPhase(), TABLE,
           *(RayleighPhase(rho) for rho in (0.0, 0.0279, 0.2, 0.49)),
@@ -173,6 +179,51 @@ def test_table_round_trips_and_is_stored_normalised():
     assert phase_from_dict(TABLE.to_dict()) == TABLE
 
 
+def test_polarised_table_round_trips_through_toml_and_a_plain_one_writes_no_ratios():
+    data = POLARISED.to_dict()
+    assert data["p34"] == [0.0, 0.2, -0.1, 0.0]
+    text = tomli_w.dumps({"phase": data})
+    assert phase_from_dict(tomllib.loads(text)["phase"]) == POLARISED
+    plain = TABLE.to_dict()
+    assert not {"p12", "p33", "p34"} & set(plain) and phase_from_dict(tomllib.loads(tomli_w.dumps(plain))) == TABLE
+    assert POLARISED.polarising and not TABLE.polarising
+
+
+def test_polarised_table_matrix_is_the_value_times_ratios_linear_in_mu():
+    mu_nodes = np.cos(np.radians(POLARISED.angles))
+    m = POLARISED.matrix(NUMPY, mu_nodes)
+    np.testing.assert_array_equal(m.p11, POLARISED(mu_nodes))
+    np.testing.assert_array_equal(m.p22, m.p11)
+    np.testing.assert_array_equal(m.p44, m.p33)
+    for element, ratios in ((m.p12, POLARISED.p12), (m.p33, POLARISED.p33), (m.p34, POLARISED.p34)):
+        np.testing.assert_allclose(element, m.p11 * np.array(ratios), rtol=1e-15, atol=1e-17)
+    between = np.cos(np.radians(90.0))                      # halfway in μ between 60° and 120°
+    mid = POLARISED.matrix(NUMPY, np.array([between]))
+    assert mid.p12[0] / mid.p11[0] == pytest.approx(-0.4, abs=1e-15)
+    assert mid.p33[0] / mid.p11[0] == pytest.approx(0.2, abs=1e-15)
+    assert mid.p34[0] / mid.p11[0] == pytest.approx(0.05, abs=1e-15)
+    mu = np.linspace(-1, 1, 101)
+    dense = POLARISED.matrix(NUMPY, mu)
+    assert np.all(dense.p12 ** 2 + dense.p33 ** 2 + dense.p34 ** 2 <= dense.p11 ** 2 * (1 + 1e-14))
+
+
+def test_polarised_table_allows_rounding_at_its_bounds_and_says_where_it_breaks_them():
+    edge = 1 + 1e-12
+    table = TabulatedPhase((0, 180), (1, 1), p12=(0, 0), p33=(edge, -edge), p34=(0, 0))
+    assert table.p33 == (edge, -edge)
+    with pytest.raises(InputError, match=r"phase.p12 = 0.8: with p33 = 0.8 and p34 = 0.0 at 180.0 degrees"):
+        TabulatedPhase((0, 180), (1, 1), p12=(0, 0.8), p33=(1, 0.8), p34=(0, 0))
+
+
+def test_polarised_table_matrix_in_drjit_is_the_numpy_one_in_float64():
+    from drjit.llvm import Float
+
+    mu = np.linspace(-1, 1, 23, dtype=np.float32)
+    jit = POLARISED.matrix(drjit_namespace(), Float(mu))
+    np.testing.assert_allclose(np.array([np.asarray(x) for x in jit]),
+                               np.array(POLARISED.matrix(NUMPY, mu.astype(np.float64))), rtol=1e-13, atol=1e-16)
+
+
 def test_table_sampling_takes_scalars():
     mu, pdf = TABLE.sample(0.0)
     assert mu.shape == () and mu == -1.0 and pdf == TABLE(-1.0)
@@ -202,6 +253,14 @@ def test_from_dict_examples():
     (lambda: TabulatedPhase((0, 90, 180), (1, 1)), "phase.angles"),
     (lambda: TabulatedPhase((0, 90, 180), (1, -1, 1)), "phase.values"),
     (lambda: TabulatedPhase((0, 180), (0, 0)), "phase.values"),
+    (lambda: TabulatedPhase((0, 180), (1, 1), p12=(0, 0), p34=(0, 0)), "phase.p33"),
+    (lambda: TabulatedPhase((0, 180), (1, 1), p12=(0, 0, 0), p33=(1, 1, 1), p34=(0, 0, 0)), "phase.p12"),
+    (lambda: TabulatedPhase((0, 180), (1, 1), p12=(0, 0), p33=(1, 1), p34=(0, float("nan"))), "phase.p34"),
+    (lambda: TabulatedPhase((0, 180), (1, 1), p12=(0, 0), p33=(1, -1.01), p34=(0, 0)), "phase.p33"),
+    (lambda: TabulatedPhase((0, 180), (1, 1), p12=(0, 0.8), p33=(1, 0.8), p34=(0, 0)), "phase.p12"),
+    (lambda: TabulatedPhase((0, 180), (1, 1), p12="0 0", p33=(1, 1), p34=(0, 0)), "phase.p12"),
+    (lambda: phase_from_dict({"type": "tabulated", "angles": [0, 180], "values": [1, 1], "p12": [0, 0],
+                              "p33": [1, 1], "p34": [0, True]}), "phase.p34"),
     (lambda: phase_from_dict({"type": "henyey_greenstein", "g": 1.2}), "phase.g"),
     (lambda: phase_from_dict({"type": "mie"}), "phase.type"),
     (lambda: phase_from_dict({"g": 0.5}), "phase.type"),

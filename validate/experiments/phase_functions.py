@@ -10,7 +10,7 @@ same optical depth in every variant; only its phase function changes:
 - ``mie``: Lorenz–Mie theory (miepython, ``atmosphere.mie.lognormal_mie_phase``) for a log-normal
   number distribution of spheres, :data:`MIE_AEROSOL` (median radius 0.2 µm, σg = 1.6,
   m = 1.5 − 0.005i) at 550 nm, tabulated at 0.1° (1801 angles) into ``TabulatedPhase``, which the
-  phase plugin samples exactly (``plugins.phase.JitTable``); the same table at every wavelength;
+  phase plugin samples exactly (``TabulatedPhase.cosine``); the same table at every wavelength;
 - ``henyey-greenstein``: HG with g = the Mie table's mean cosine ⟨μ⟩;
 - ``cornette-shanks``: Cornette & Shanks 1992 with the g that gives the same ⟨μ⟩.
 
