@@ -164,3 +164,37 @@ def test_meridian_matrix_is_the_stokes_modules_chain(phase):
 def test_bad_input_raises_input_error(call):
     with pytest.raises(InputError):
         call()
+
+
+@pytest.mark.parametrize("tau, low, high", [(0.04, 0.020, 0.026), (0.097, 0.040, 0.048), (0.24, 0.065, 0.080)])
+def test_the_scalar_approximation_overestimates_the_sky_90_degrees_from_the_sun(tau, low, high):
+    """Air (ρ = 0.0279) of the optical depth of 680, 550 and 440 nm over a black ground, sun at 20°: the
+    scalar intensity 90° from the sun in the anti-solar principal plane is a few per cent too bright
+    (the neglect of polarisation: Mishchenko, Lacis & Travis 1994, JQSRT 51, 491), the README's figures."""
+    slab = Slab((Layer(tau, 1.0, RayleighPhase(0.0279)),), 0.0)
+    mu_sun, mu_view, away = math.sin(math.radians(20)), math.cos(math.radians(20)), math.pi
+    scalar = plane_parallel.solve(slab, mu_sun, streams=16, azimuths=64).sky_radiance(mu_view, away)
+    vector = solve(slab, mu_sun, streams=16, azimuths=16).sky_stokes(mu_view, away)[..., 0]
+    assert low < float(scalar / vector - 1) < high
+
+
+def _principal_plane_neutral_points(tau: float, sun_elevation: float) -> np.ndarray:
+    """Elevations (degrees, measured over the sky from the horizon below the sun, through the zenith, to the
+    opposite horizon at 180) where Q changes sign along the principal plane of an air layer over a black ground."""
+    slab = Slab((Layer(tau, 1.0, RayleighPhase(0.0279)),), 0.0)
+    solution = solve(slab, math.sin(math.radians(sun_elevation)), streams=16, azimuths=16)
+    elevation = np.linspace(0.5, 179.5, 1437)
+    q = solution.sky_stokes(np.sin(np.radians(elevation)), np.where(elevation <= 90, 0.0, math.pi))[..., 1]
+    return elevation[:-1][np.sign(q[:-1]) != np.sign(q[1:])]
+
+
+def test_the_neutral_points_of_a_clear_sky_are_where_observers_find_them():
+    """Multiple scattering leaves three unpolarised points on the principal plane of a clear sky (Können 1985,
+    *Polarized Light in Nature*, ch. 3): Babinet's above the sun and Brewster's below it, each some 10–25°
+    away, and Arago's 10–30° above the antisolar point; all move away as the optical depth grows."""
+    babinet, arago = _principal_plane_neutral_points(0.1, 10.0)     # Brewster's is below the horizon
+    assert 10 < babinet - 10.0 < 25                                     # degrees above the sun
+    assert 10 < (180.0 - arago) + 10.0 < 30                             # above the antisolar point, 10° down
+    brewster, _ = _principal_plane_neutral_points(0.1, 30.0)
+    assert 10 < 30.0 - brewster < 25                                    # below the sun
+    assert _principal_plane_neutral_points(0.5, 10.0)[0] > babinet
