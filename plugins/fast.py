@@ -96,6 +96,18 @@ NEE f_s·cos·T_sun·E (``bsdf.eval``) and a ``bsdf.sample`` continuation. Every
 shadowed by the shapes (``scene.ray_test`` toward the sun), so shapes cast shadows on the
 ground, the air and each other. Emitters other than the sun are ignored.
 
+Polarisation (``polarized`` true; a polarised ``Case``): the same paths, random numbers and scalar
+weights, with each contribution multiplied by the Stokes vector it carries to the camera
+(``plugins.polarisation``, the conventions of ``atmosphere.stokes``). At every scattering vertex the
+path's normalised Mueller product P = M̂₁M̂₂… takes M̂ = L(α)·Ẑ, Ẑ = Σ_c βsc,c F_c/Σ_c βsc,c Φ_c the
+mixture's phase matrix over the phase function the scalar estimator samples and weighs with (so
+Ẑ₀₀ = 1), L(α) the rotation from the scattering plane into the reference the path already uses for
+that light; the Lambertian ground and scene shapes depolarise. Next-event estimation adds the scalar
+contribution times P·c, c the column the vertex scatters the unpolarised sun into. The camera's
+reference is the meridian of the light reaching it (``atmosphere.stokes.meridian_basis``: "up" in the
+image). R, G, B are the intensity P·c's first component brings, and ``STOKES_AOVS`` S1, S2, S3 are
+Q, U, V, unbiased like the intensity (the same estimator times a bounded factor).
+
 AOVs (``aovs`` true; ``AOVS``, ``aov_names``): the radiance split by the number of
 interactions of its path (1, 2, 3 or more), by what the camera segment did (``surface``: the
 radiance leaving the first surface toward the camera, its contributions divided by the camera
@@ -133,6 +145,9 @@ from skyref.plugins.jit_atmosphere import JitAtmosphere, density
 from skyref.plugins.distance import Exponential, OpticalDepth, Segment, inserted, pick
 from skyref.atmosphere.phase import HenyeyGreenstein
 from skyref.plugins.phase import JitLobe, MixturePhase, channel_count, channel_mean, channel_of, jit_lobe
+from skyref.plugins.polarisation import (apply, depolariser, first_column, identity, meridian_vector, perpendicular,
+                                         unpolarised_column, vertex_matrix)
+from skyref.plugins.polarisation import product as product_of
 from skyref.plugins.sun_columns import SunColumns
 
 PLUGIN = "skyref_fast"
@@ -307,6 +322,9 @@ class FastCore:
         One of ``PROPOSALS``: "sunlit" or "density".
     split : int
         Continuations K from the camera segment's next collision; 0: ``split_count``.
+    polarized : bool
+        Whether ``radiance`` solves for polarised light (module docstring, "Polarisation"): R, G, B
+        its intensity and the Stokes components in ``STOKES_AOVS``; only with the "sunlit" proposal.
 
     Raises
     ------
@@ -315,9 +333,12 @@ class FastCore:
     """
 
     def __init__(self, atmosphere: JitAtmosphere, max_depth: int = -1, rr_depth: int = 3,
-                 ground_albedo: float = 0.0, aovs: bool = False, proposal: str = "sunlit", split: int = 0):
+                 ground_albedo: float = 0.0, aovs: bool = False, proposal: str = "sunlit", split: int = 0,
+                 polarized: bool = False):
         if proposal not in PROPOSALS:
             raise InputError("proposal", proposal, f"must be one of {', '.join(PROPOSALS)}")
+        if polarized and proposal != "sunlit":
+            raise InputError("polarized", polarized, "needs the sunlit proposal (integrator fast)")
         if split < 0:
             raise InputError("split", split, "must be 0 (split_count) or >= 1")
         if rr_depth < 1:
@@ -328,6 +349,7 @@ class FastCore:
             raise InputError("ground_albedo", ground_albedo, "must lie in [0, 1]")
         self.albedo = float(ground_albedo)
         self.aovs = bool(aovs)
+        self.polarized = bool(polarized)
         self.diagnostics = False
         self.atm = atmosphere
         self.phase = MixturePhase(atmosphere)
@@ -937,6 +959,137 @@ class FastCore:
                 order3 + dr.select(depth >= 3, contribution, none), surface + contribution * surface_scale,
                 inscatter + mi.UnpolarizedSpectrum(dr.select(surface_scale == 0.0, contribution, none)))
 
+    # -- polarisation ------------------------------------------------------------------
+    def scatterers(self, per_constituent: list) -> tuple[list, list]:
+        """(phase functions, weights) of the constituents that scatter, for ``plugins.polarisation``.
+
+        Parameters
+        ----------
+        per_constituent : list of mi.UnpolarizedSpectrum
+            βsc,c at a vertex (m⁻¹), one per constituent.
+
+        Returns
+        -------
+        tuple of list
+            The constituents' phase functions and their βsc, those without a phase function left out.
+        """
+        pairs = [(c.phase, w) for c, w in zip(self.atm.atmosphere.constituents, per_constituent) if c.phase is not None]
+        return [p for p, _ in pairs], [w for _, w in pairs]
+
+    def polarised_start(self, d64, width: int) -> tuple:
+        """The polarised state of camera paths: empty without ``polarized``.
+
+        Parameters
+        ----------
+        d64 : mi.Vector3d
+            The camera rays' directions.
+        width : int
+            Number of lanes.
+
+        Returns
+        -------
+        tuple
+            (the sums of Q, U, V: zeros; the Mueller product: the identity; the reference of the light
+            reaching the camera: the meridian of −d; the state saved for splitting: the same and d), or
+            four empty tuples.
+        """
+        if not self.polarized:
+            return (), (), (), ()
+        frame = meridian_vector(-d64)
+        return (tuple(dr.zeros(mi.UnpolarizedSpectrum, width) for _ in STOKES_AOVS), identity(width), frame,
+                (identity(width), mi.Vector3d(frame), mi.Vector3d(d64)))
+
+    @staticmethod
+    def polarised_state(where, state: tuple, values: tuple) -> tuple:
+        """The polarised path state (Mueller product, reference, direction) ``state``, ``values`` where ``where``.
+
+        Splitting saves it at the camera segment's next collision and restores it to start a
+        continuation, as ``path_state`` does the scalar state.
+
+        Parameters
+        ----------
+        where : mi.Bool
+            The lanes that take ``values``.
+        state, values : tuple
+            (P: 16 mi.UnpolarizedSpectrum, reference: mi.Vector3d, direction: mi.Vector3d).
+
+        Returns
+        -------
+        tuple
+            The selected state.
+        """
+        (product, frame, direction), (new_product, new_frame, new_direction) = state, values
+        return (tuple(dr.select(where, a, b) for a, b in zip(new_product, product)),
+                dr.select(where, new_frame, frame), dr.select(where, new_direction, direction))
+
+    def sun_stokes(self, product, frame, d64, s64, per_constituent, on_surface, contribution, totals) -> tuple:
+        """The Stokes sums and the intensity after a next-event estimate's scalar contribution.
+
+        The estimate carries contribution × P·c to the camera, P the path's normalised Mueller product
+        and c the column the vertex scatters unpolarised sunlight into, referred to ``frame`` (the light
+        leaves along −d): ``polarisation.unpolarised_column`` in the medium, (1, 0, 0, 0) from a surface,
+        which depolarises.
+
+        Parameters
+        ----------
+        product : tuple of mi.UnpolarizedSpectrum
+            P, 16 entries row-major.
+        frame : mi.Vector3d
+            Reference vector of the light leaving the vertex toward the camera, ⟂ d.
+        d64, s64 : mi.Vector3d
+            The path's direction on this segment and the direction toward the sun.
+        per_constituent : list of mi.UnpolarizedSpectrum
+            βsc,c at the sun's collision (m⁻¹).
+        on_surface : mi.Bool
+            Whether the vertex is a surface (the ground or a shape).
+        contribution : mi.UnpolarizedSpectrum
+            The scalar estimator's contribution (the irradiance's unit per sr).
+        totals : tuple of mi.UnpolarizedSpectrum
+            The sums of Q, U, V so far.
+
+        Returns
+        -------
+        tuple
+            (the sums of Q, U, V with this estimate's; its intensity), in the contribution's unit.
+        """
+        column = unpolarised_column(-s64, -d64, frame, *self.scatterers(per_constituent))
+        surface = first_column(identity(dr.width(d64)))
+        carried = apply(product, tuple(dr.select(on_surface, a, b) for a, b in zip(surface, column)))
+        return tuple(total + contribution * k for total, k in zip(totals, carried[1:])), contribution * carried[0]
+
+    def polarised_vertex(self, product, frame, d64, new_d64, per_constituent, on_surface, active) -> tuple:
+        """The path's Mueller product and reference after the vertex that turns the path from d to d'.
+
+        P ← P·M̂ with M̂ = ``polarisation.vertex_matrix`` (light arriving along −d', leaving along −d
+        in ``frame``) in the medium and the depolariser on a surface; the new reference is the
+        scattering plane's for the arriving light (``perpendicular(−d')`` after a surface).
+
+        Parameters
+        ----------
+        product : tuple of mi.UnpolarizedSpectrum
+            P, 16 entries row-major.
+        frame : mi.Vector3d
+            Reference vector of the light leaving the vertex along −d.
+        d64, new_d64 : mi.Vector3d
+            The path's directions before and after the vertex.
+        per_constituent : list of mi.UnpolarizedSpectrum
+            βsc,c at the vertex (m⁻¹).
+        on_surface, active : mi.Bool
+            Whether the vertex is a surface; the lanes that go on.
+
+        Returns
+        -------
+        tuple
+            (P', its reference vector, mi.Vector3d).
+        """
+        matrix, frame_in = vertex_matrix(-new_d64, -d64, frame, *self.scatterers(per_constituent))
+        surface = depolariser(dr.width(d64))
+        matrix = tuple(dr.select(on_surface, a, b) for a, b in zip(surface, matrix))
+        frame_in = dr.select(on_surface, perpendicular(-new_d64), frame_in)
+        new_product = product_of(product, matrix)
+        return (tuple(dr.select(active, a, b) for a, b in zip(new_product, product)),
+                dr.select(active, frame_in, frame))
+
     # -- splitting ---------------------------------------------------------------------
     @staticmethod
     def path_state(where, state: tuple, values: tuple) -> tuple:
@@ -1020,6 +1173,7 @@ class FastCore:
         first_ground = dr.zeros(mi.Bool, width)
         first = (dr.zeros(mi.Vector3d, width), dr.zeros(mi.Vector3f, width), mi.UnpolarizedSpectrum(throughput),
                  mi.UnpolarizedSpectrum(ratios), [dr.zeros(mi.UnpolarizedSpectrum, width) for _ in self.atm.profiles])
+        stokes, mueller, frame, first_polarised = self.polarised_start(d64, width)
         while active | (splits > 0):
             camera = depth == 0
             t_shape, si = self.shape_hit(scene, shapes, q, d64, active)
@@ -1050,6 +1204,9 @@ class FastCore:
             t_sun = dr.select(lit, self.transmittance_along(q_light, s64, beta_t), 0.0)
             weight = self.mis_weight(throughput, ratios)
             contribution = mi.UnpolarizedSpectrum(dr.select(active, weight * value * t_sun * irradiance, 0.0))
+            if dr.hint(self.polarized, mode="scalar"):
+                stokes, contribution = self.sun_stokes(mueller, frame, d64, s64, c.sun_constituents, on_surface,
+                                                       contribution, stokes)
             result += contribution
             order1, order2, order3, surface, inscatter = self.tally(depth, contribution, surface_scale, order1, order2,
                                                                     order3, surface, inscatter)
@@ -1069,10 +1226,14 @@ class FastCore:
                 split_path |= vertex
                 first_ground = dr.select(vertex, on_ground, first_ground)
                 first = self.path_state(vertex, first, (q, d32, throughput, ratios, constituents))
+                if dr.hint(self.polarized, mode="scalar"):
+                    first_polarised = self.polarised_state(vertex, first_polarised, (mueller, frame, d64))
                 restart = ~active & (splits > 0)
                 splits[restart] -= 1
                 q, d32, throughput, ratios, constituents = self.path_state(restart, (q, d32, throughput, ratios,
                                                                                      constituents), first)
+                if dr.hint(self.polarized, mode="scalar"):
+                    mueller, frame, d64 = self.polarised_state(restart, (mueller, frame, d64), first_polarised)
                 depth[restart] = 1
                 on_ground = dr.select(restart, first_ground, on_ground)
                 on_surface = dr.select(restart, first_ground, on_surface)
@@ -1089,7 +1250,10 @@ class FastCore:
             throughput[active] *= pw
             ratios = self.mis_ratios(ratios, active & ~on_surface, pdfs, hero)
             largest = self.largest(largest, 2, active, pw)
-            d64[active] = dr.select(on_ground, self.cosine_direction(normal, u2), dr.normalize(mi.Vector3d(wo)))
+            new_d64 = dr.select(on_ground, self.cosine_direction(normal, u2), dr.normalize(mi.Vector3d(wo)))
+            if dr.hint(self.polarized, mode="scalar"):
+                mueller, frame = self.polarised_vertex(mueller, frame, d64, new_d64, constituents, on_surface, active)
+            d64[active] = new_d64
             q[on_shape] = self.shape_origin(si, d64)
             if depth >= self.rr_depth:
                 unsplit = dr.max(self.mis_weight(throughput, ratios)) * dr.select(split_path, self.split_count, 1.0)
@@ -1099,7 +1263,7 @@ class FastCore:
                 largest = self.largest(largest, 3, active, dr.select(survive > 0, dr.rcp(survive), 0.0))
             largest = self.largest(largest, 4, active, self.mis_weight(throughput, ratios))
         self.factors = largest
-        return result, (order1, order2, order3, view_t, surface, inscatter), first_depth
+        return result, (order1, order2, order3, view_t, surface, inscatter), first_depth, stokes
 
 
 #: What ``FastCore.diagnostics`` records per path (the largest over its events and channels, in
@@ -1110,15 +1274,30 @@ FACTORS = ("sun_collision", "continuation", "direction", "roulette", "throughput
 
 #: The integrator's AOVs, three channels each (``FastCore.radiance``), then ``depth.Z`` (m).
 AOVS = ("order1", "order2", "order3", "transmittance", "surface", "inscatter")
+#: A polarised render's Stokes components Q, U, V (``atmosphere.stokes``), three channels each, after the AOVs.
+STOKES_AOVS = ("S1", "S2", "S3")
 
 
-def aov_names() -> list[str]:
-    """Film channels of the AOVs, then ``depth.Z``.
+def aov_names(aovs: bool = True, polarized: bool = False) -> list[str]:
+    """Film channels of the AOVs (then ``depth.Z``) and of the Stokes components.
 
     R, G, B in rgb variants; X, Y, Z (Mitsuba's relative XYZ, as the film's own channels) in spectral variants.
+
+    Parameters
+    ----------
+    aovs : bool
+        Whether the channels of ``AOVS`` and ``depth.Z`` are there.
+    polarized : bool
+        Whether those of ``STOKES_AOVS`` are there.
+
+    Returns
+    -------
+    list of str
+        The channel names, in the film's order.
     """
     components = "XYZ" if mi.is_spectral else "RGB"
-    return [f"{name}.{c}" for name in AOVS for c in components] + ["depth.Z"]
+    names = [f"{name}.{c}" for name in AOVS for c in components] + ["depth.Z"] if aovs else []
+    return names + ([f"{name}.{c}" for name in STOKES_AOVS for c in components] if polarized else [])
 
 
 def film_channels(value: mi.UnpolarizedSpectrum, wavelengths) -> list[mi.Float]:
@@ -1167,7 +1346,7 @@ def _integrator_class(variant: str) -> type:
             self.core = FastCore(JitAtmosphere.from_props(props), int(props.get("max_depth", -1)),
                                  int(props.get("rr_depth", 3)), float(props.get("ground_albedo", 0.0)),
                                  bool(props.get("aovs", False)), str(props.get("proposal", "sunlit")),
-                                 int(props.get("split", 0)))
+                                 int(props.get("split", 0)), bool(props.get("polarized", False)))
 
         def sample(self, scene, sampler, ray, medium=None, active=True):
             """(radiance, valid, AOV channels) along the camera ray (``FastCore.radiance``); 0 without a sun."""
@@ -1179,16 +1358,18 @@ def _integrator_class(variant: str) -> type:
             it.p = ray.o
             it.wavelengths = ray.wavelengths
             ds, irradiance = sun.sample_direction(it, mi.Point2f(0.5, 0.5), active)
-            L, aovs, first_depth = self.core.radiance(scene, sampler, ray.o, ray.d, ray.wavelengths, ds.d,
-                                                      mi.UnpolarizedSpectrum(irradiance), mi.Bool(active))
-            if not self.core.aovs:
-                return mi.Spectrum(L), mi.Bool(True), []
-            channels = [c for value in aovs for c in film_channels(value, ray.wavelengths)]
-            return mi.Spectrum(L), mi.Bool(True), channels + [first_depth]
+            L, aovs, first_depth, stokes = self.core.radiance(scene, sampler, ray.o, ray.d, ray.wavelengths, ds.d,
+                                                              mi.UnpolarizedSpectrum(irradiance), mi.Bool(active))
+            channels = []
+            if self.core.aovs:
+                channels = [c for value in aovs for c in film_channels(value, ray.wavelengths)] + [first_depth]
+            if self.core.polarized:
+                channels += [c for value in stokes for c in film_channels(value, ray.wavelengths)]
+            return mi.Spectrum(L), mi.Bool(True), channels
 
         def aov_names(self):
-            """The AOV channel names (``aov_names``), none without ``aovs``."""
-            return aov_names() if self.core.aovs else []
+            """The AOV channel names (``aov_names``), none without ``aovs`` or ``polarized``."""
+            return aov_names(self.core.aovs, self.core.polarized)
 
         def to_string(self):
             """Mitsuba's description of the integrator."""

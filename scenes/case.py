@@ -71,6 +71,9 @@ class Case:
         "rgb" or "spectral" (``MODES``).
     scene : str or None
         One of ``AERIAL_SCENES``, or None (a sky: atmosphere and ground only).
+    polarized : bool
+        Whether the reference solves for polarised light (the Stokes vector; R, G, B its intensity),
+        or the scalar radiative transfer of the literature (False).
     """
 
     atmosphere: Atmosphere
@@ -80,6 +83,7 @@ class Case:
     camera: dict[str, Any] = field(default_factory=lambda: {"projection": "latlong", "width": 256, "height": 128})
     mode: str = "rgb"
     scene: str | None = None
+    polarized: bool = False
 
     def __post_init__(self):
         """Check every field: InputError naming the first bad one."""
@@ -91,6 +95,8 @@ class Case:
             raise InputError("mode", self.mode, f"must be one of {', '.join(MODES)}")
         if self.scene is not None and self.scene not in AERIAL_SCENES:
             raise InputError("scene", self.scene, f"must be one of {', '.join(AERIAL_SCENES)}")
+        if not isinstance(self.polarized, bool):
+            raise InputError("polarized", self.polarized, "must be true or false")
 
     @property
     def sun_direction(self) -> np.ndarray:
@@ -105,13 +111,13 @@ class Case:
     def to_dict(self) -> dict[str, Any]:
         """The Case as JSON-ready metadata (angles in degrees, keys ending in ``_deg``).
 
-        "scene" is there only for an aerial Case, so a sky Case's dict, and the cache key made
-        from it, has no such key.
+        "scene" is there only for an aerial Case and "polarized" only for a polarised one, so a
+        scalar sky Case's dict, and the cache key made from it, has neither key.
 
         Returns
         -------
         dict of str to Any
-            atmosphere, sun, observer, camera, mode, units[, scene].
+            atmosphere, sun, observer, camera, mode, units[, scene][, polarized].
         """
         data = {"atmosphere": self.atmosphere.to_dict(),
                 "sun": {"elevation_deg": math.degrees(self.sun_elevation),
@@ -122,6 +128,8 @@ class Case:
                 "camera": dict(self.camera), "mode": self.mode, "units": UNITS[self.mode]}
         if self.scene is not None:
             data["scene"] = self.scene
+        if self.polarized:
+            data["polarized"] = True
         return data
 
     @classmethod
@@ -148,6 +156,7 @@ class Case:
                        sun_elevation=math.radians(data["sun"]["elevation_deg"]),
                        sun_azimuth=math.radians(data["sun"]["azimuth_deg"]),
                        observer_altitude=data["observer"]["altitude_m"],
-                       camera=dict(data["camera"]), mode=data["mode"], scene=data.get("scene"))
+                       camera=dict(data["camera"]), mode=data["mode"], scene=data.get("scene"),
+                       polarized=data.get("polarized", False))
         except (KeyError, TypeError) as error:
             raise InputError("case", str(error), "incomplete case metadata") from None

@@ -12,7 +12,11 @@ Y = 0.2126 R + 0.7152 G + 0.0722 B, taken over the pixels with Y > 0 (black,
 masked pixels do not count), ends at :data:`TARGET` (0.8 of full scale, sRGB
 encoded) for a grey pixel; an image without a lit pixel gets k = 1. The result
 does not depend on the radiance's overall scale.
+
+A polarised reference also gets ``polarisation_preview``: the degree of linear polarisation of the
+luminance-weighted Stokes vector as brightness and its angle as hue (``polarisation_path``).
 """
+
 
 import os
 from pathlib import Path
@@ -209,3 +213,64 @@ def _radiance(radiance: np.ndarray) -> np.ndarray:
     if not np.isfinite(rgb).all():
         raise InputError("radiance", float(rgb[~np.isfinite(rgb)][0]), "must be finite")
     return rgb
+
+
+def polarisation_path(exr_path: str | os.PathLike) -> Path:
+    """The polarisation preview's path: the EXR's path with the suffix ``.polarisation.png``.
+
+    Parameters
+    ----------
+    exr_path : str or os.PathLike
+        The reference EXR.
+
+    Returns
+    -------
+    Path
+        The PNG's path.
+    """
+    return Path(exr_path).with_suffix(".polarisation.png")
+
+
+def polarisation_image(radiance: np.ndarray, q: np.ndarray, u: np.ndarray) -> np.ndarray:
+    """The degree and angle of linear polarisation as an 8-bit RGB image.
+
+    Of the luminance-weighted Stokes vector (I, Q, U) = Σ_c w_c (R_c, Q_c, U_c), w the Rec.709 weights
+    (``LUMINANCE_WEIGHTS``): value (brightness) the degree √(Q² + U²)/I clipped to [0, 1] (0 where
+    I ≤ 0), hue the angle ½ atan2(U, Q) from the reference "up" toward the image's left, 0° red,
+    60° green, 120° blue, back to red at 180° (``skyref.atmosphere.stokes``), saturation 1.
+
+    Parameters
+    ----------
+    radiance : numpy.ndarray
+        Intensity R, G, B (the mode's units), shape (H, W, 3).
+    q, u : numpy.ndarray
+        Stokes Q and U per channel, same units and shape.
+
+    Returns
+    -------
+    numpy.ndarray
+        uint8, shape (H, W, 3).
+    """
+    i, q, u = (np.asarray(x, dtype=float) @ LUMINANCE_WEIGHTS for x in (radiance, q, u))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        degree = np.where(i > 0, np.clip(np.hypot(q, u) / i, 0.0, 1.0), 0.0)
+    sector = 6 * np.mod(0.5 * np.arctan2(u, q), np.pi) / np.pi     # hue in sixths of the circle
+    # Saturated HSV → RGB: red falls from sector 1 to 2 and rises from 4 to 5; green peaks on
+    # sectors 1–3, blue on 3–5.
+    rgb = np.clip(np.stack([np.abs(sector - 3) - 1, 2 - np.abs(sector - 2), 2 - np.abs(sector - 4)], axis=-1),
+                  0.0, 1.0)
+    return np.round(255 * degree[..., None] * rgb).astype(np.uint8)
+
+
+def write_polarisation_preview(path: str | os.PathLike, radiance: np.ndarray, q: np.ndarray, u: np.ndarray) -> None:
+    """Write ``polarisation_image`` as a PNG, atomically.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The PNG to write.
+    radiance, q, u : numpy.ndarray
+        Intensity and Stokes Q, U per channel (the mode's units), shape (H, W, 3).
+    """
+    with atomic_output(Path(path), ".png") as temporary:
+        Image.fromarray(polarisation_image(radiance, q, u)).save(temporary, format="PNG")

@@ -15,7 +15,7 @@ import math
 import numbers
 import os
 import time
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
 from dataclasses import dataclass, field
 from functools import cache
@@ -450,21 +450,25 @@ def single_thread(active: bool = True) -> Iterator[None]:
         dr.set_thread_count(threads)
 
 
-def aov_layers(image: np.ndarray, mode: str) -> dict[str, np.ndarray]:
-    """The fast integrator's AOVs from the channels after R, G, B of a pass, in the mode's units.
+def aov_layers(image: np.ndarray, mode: str, names: Sequence[str]) -> dict[str, np.ndarray]:
+    """The integrator's AOVs from the channels after R, G, B of a pass, in the mode's units.
 
-    In spectral mode the radiance AOVs are reduced from Mitsuba's relative XYZ to Rec.709 as the
-    radiance is, and ``transmittance`` is the Rec.709 of the sun's spectrum attenuated along the
-    camera segment over that of the sun (the transmittance of the top-of-atmosphere sunlight's
-    colour).
+    The channels are grouped by the name before their dot (``order1.R`` … → ``order1``; the fast
+    integrator's ``plugins.fast.aov_names``). In spectral mode the radiance-like AOVs (all but
+    ``depth``, the Stokes components ``S1``–``S3`` included) are reduced from Mitsuba's relative
+    XYZ to Rec.709 as the radiance is, and ``transmittance`` is the Rec.709 of the sun's spectrum
+    attenuated along the camera segment over that of the sun (the transmittance of the
+    top-of-atmosphere sunlight's colour).
 
     Parameters
     ----------
     image : numpy.ndarray
-        A pass's film, shape (H, W, C): R, G, B, then three channels per ``plugins.fast.AOVS``,
-        then ``depth``.
+        A pass's film, shape (H, W, C): R, G, B, then the channels ``names``.
     mode : str
         "rgb" or "spectral".
+    names : sequence of str
+        The film's channel names after R, G, B (``NAME.R``/``NAME.G``/``NAME.B`` or ``NAME.X`` …;
+        ``depth.Z``).
 
     Returns
     -------
@@ -472,15 +476,15 @@ def aov_layers(image: np.ndarray, mode: str) -> dict[str, np.ndarray]:
         Name → layer, shape (H, W, 3), ``depth`` (m) shape (H, W, 1); empty for a film of only
         R, G, B.
     """
-    from skyref.plugins.fast import AOVS
-
-    if image.shape[-1] <= 3:
-        return {}
-    layers = {name: image[..., 3 + 3 * k:6 + 3 * k] for k, name in enumerate(AOVS)}
+    groups: dict[str, list[int]] = {}
+    for k, name in enumerate(names):
+        groups.setdefault(name.split(".")[0], []).append(3 + k)
+    layers = {name: image[..., channels] for name, channels in groups.items()}
     if mode == "spectral":
-        layers = {name: xyz_to_rec709(layer * cie_y_normalisation()) for name, layer in layers.items()}
-        layers["transmittance"] = layers["transmittance"] / sun_rec709()
-    layers["depth"] = image[..., 3 + 3 * len(AOVS):4 + 3 * len(AOVS)]
+        layers = {name: layer if name == "depth" else xyz_to_rec709(layer * cie_y_normalisation())
+                  for name, layer in layers.items()}
+        if "transmittance" in layers:
+            layers["transmittance"] = layers["transmittance"] / sun_rec709()
     return layers
 
 
@@ -513,7 +517,7 @@ def pass_image(scene, spp: int, seed: int, mode: str) -> tuple[np.ndarray, np.nd
     import mitsuba as mi
 
     image = np.array(mi.render(scene, spp=spp, seed=seed), dtype=np.float64)
-    aovs = aov_layers(image, mode)
+    aovs = aov_layers(image, mode, scene.integrator().aov_names())
     if mode == "rgb":
         return image[..., :3], None, aovs
     xyz = image[..., :3] * cie_y_normalisation()

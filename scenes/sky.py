@@ -185,7 +185,7 @@ def integrator_dict(name: str = "volpathmis", max_depth: int = -1, aovs: bool = 
 
 
 def check_integrator(case: Case, name: str) -> None:
-    """Check that an integrator can render a Case (aerial scenes need the fast one).
+    """Check that an integrator can render a Case (aerial scenes and polarised Cases need the fast one).
 
     Parameters
     ----------
@@ -197,10 +197,13 @@ def check_integrator(case: Case, name: str) -> None:
     Raises
     ------
     InputError
-        If the Case has an aerial scene and the integrator is not the fast one.
+        If the Case has an aerial scene or is polarised and the integrator is not the fast one
+        (``fast``; a polarised Case also not ``fast-density``).
     """
     if case.scene is not None and name not in FAST_PROPOSALS:
         raise InputError("integrator", name, "aerial scenes need the fast integrator")
+    if case.polarized and name != "fast":
+        raise InputError("integrator", name, "a polarised Case needs the fast integrator (fast)")
 
 
 def sky_scene(case: Case, integrator: dict[str, Any], shapes: dict[str, Any] | None = None) -> mi.Scene:
@@ -237,7 +240,7 @@ def sky_scene(case: Case, integrator: dict[str, Any], shapes: dict[str, Any] | N
     if name == "fast":
         integrator = {**integrator, "atmosphere": atmosphere_property(case.atmosphere),
                       "observer_altitude": case.observer_altitude,
-                      "ground_albedo": float(case.atmosphere.ground_albedo)}
+                      "ground_albedo": float(case.atmosphere.ground_albedo), "polarized": case.polarized}
     medium = atmosphere_medium(case)
     inside = case.observer_altitude < case.atmosphere.thickness
     r0 = case.atmosphere.ground_radius + case.observer_altitude

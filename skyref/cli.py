@@ -372,7 +372,7 @@ def _render(args: argparse.Namespace) -> int:
     from skyref.errors import in_range, non_negative
     from skyref.files import output_file
     from skyref.scenes.case import Case
-    from skyref.scenes.preview import preview_path, write_preview
+    from skyref.scenes.preview import polarisation_path, preview_path, write_polarisation_preview, write_preview
     from skyref.scenes.job import render_job
     from skyref.scenes.projection import check_camera
     from skyref.scenes.render import check_pass_size, check_seed, pass_plan, pass_size, write_rendered
@@ -380,6 +380,8 @@ def _render(args: argparse.Namespace) -> int:
     check_seed(args.seed, "--seed")
     output = output_file("--output", args.output, ".exr")
     output_file("--output", preview_path(output))  # the PNG preview beside it
+    if args.polarized:
+        output_file("--output", polarisation_path(output))
     job_dir = Path(args.job) if args.job else output.with_name(output.name + ".job")
     if job_dir.exists() and not job_dir.is_dir():
         raise InputError("--job", str(job_dir), "is a file, not a job folder")
@@ -403,7 +405,7 @@ def _render(args: argparse.Namespace) -> int:
         camera = check_camera({**camera, **{key: angles[key] if value is None else value
                                             for key, value in given.items()}}, CAMERA_OPTIONS)
     case = Case(atmosphere, math.radians(in_range("--sun-elevation", args.sun_elevation, -90.0, 90.0)),
-                math.radians(args.sun_azimuth), altitude, camera, args.mode, args.scene)
+                math.radians(args.sun_azimuth), altitude, camera, args.mode, args.scene, args.polarized)
     if args.spp is not None and args.target_error is not None:
         raise InputError("--target-error", args.target_error, "give --spp or --target-error, not both")
     spp = (scene.spp if scene else DEFAULT_SKY_SPP) if args.spp is None and args.target_error is None else args.spp
@@ -416,6 +418,9 @@ def _render(args: argparse.Namespace) -> int:
                               deterministic=not args.all_threads, progress=_job_progress(args.quiet))
     write_rendered(output, case, rendered)
     write_preview(preview_path(output), rendered.radiance)
+    if case.polarized:
+        write_polarisation_preview(polarisation_path(output), rendered.radiance, rendered.aovs["S1"][0],
+                                   rendered.aovs["S2"][0])
     if not args.quiet:
         if sys.stderr.isatty():
             print(file=sys.stderr)
@@ -492,6 +497,9 @@ def _add_render_options(command: argparse.ArgumentParser) -> None:
     command.add_argument("--integrator", choices=CLI_INTEGRATORS, default=DEFAULT_INTEGRATOR,
                          help="skyref's fast integrator (default), the same with its σs·T distance proposal "
                               "(fast-density), or Mitsuba's stock volpathmis or volpath (cross-checks)")
+    command.add_argument("--polarized", action="store_true",
+                         help="solve for polarised light: R, G, B its intensity, S1/S2/S3 (Q, U, V) channels with "
+                              "their stderr, referred to each pixel's meridian (docs/CONTRACT.md); the fast integrator")
     command.add_argument("--aovs", action="store_true",
                          help="with --integrator fast: also write order1/2/3, transmittance, surface, inscatter "
                               "and depth channels")

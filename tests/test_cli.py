@@ -95,6 +95,24 @@ def test_render_sky_writes_a_reference_and_a_preview_reproducibly(tmp_path):
     assert (tmp_path / "a.png").is_file()
 
 
+def test_render_sky_polarized_writes_the_stokes_channels(tmp_path, capsys):
+    from skyref.scenes.reference import read_reference
+
+    output = tmp_path / "p.exr"
+    assert main(RENDER + ["--polarized", "--output", str(output)]) == 0
+    p = read_reference(output)
+    assert p.case["polarized"] is True
+    assert {f"{s}.{c}" for s in ("S1", "S2", "S3") for c in "RGB"} <= set(p.channels)
+    assert {f"stderr.{s}.{c}" for s in ("S1", "S2", "S3") for c in "RGB"} <= set(p.channels)
+    sky = p.radiance[:4]
+    degree = np.hypot(p.channels["S1.G"][:4], p.channels["S2.G"][:4]) / sky[..., 1]
+    assert 0.3 < degree.max() <= 1.0 and np.all(degree <= 1.0 + 1e-3)
+    assert (tmp_path / "p.polarisation.png").is_file()
+    assert main(RENDER + ["--polarized", "--integrator", "volpathmis", "--output", str(tmp_path / "v.exr")]) == 2
+    assert "polarised Case needs the fast integrator" in capsys.readouterr().err
+    assert not (tmp_path / "v.exr").exists()
+
+
 def test_all_threads_renders_the_same_samples_on_every_thread(tmp_path, monkeypatch):
     """--all-threads: passes without the one-thread restriction, the same estimate up to the order
     of float32 sums (the same seeds and samples)."""

@@ -82,7 +82,7 @@ def path_samples(atmosphere: Atmosphere, sun_elevation_deg: float, view: tuple[f
     sampler.seed(seed, n)
     d = sun_direction(math.radians(view[0]), math.radians(view[1]))
     s = sun_direction(math.radians(sun_elevation_deg), 0.0)
-    radiance, _, _ = core.radiance(mi.load_dict({"type": "scene"}), sampler, mi.Point3f(0.0, 0.0, 0.0),
+    radiance, _, _, _ = core.radiance(mi.load_dict({"type": "scene"}), sampler, mi.Point3f(0.0, 0.0, 0.0),
                                    mi.Vector3f(*map(float, d)), mi.UnpolarizedSpectrum(0.0),
                                    mi.Vector3f(*map(float, s)), mi.UnpolarizedSpectrum(1.0),
                                    dr.full(mi.Bool, True, n))

@@ -465,10 +465,32 @@ def solve(slab: Slab, mu_sun: float, streams: int = 32, max_step: float = 0.005,
     RuntimeError
         If the orders do not converge within :data:`MAX_ORDERS`.
     """
+    check_settings(mu_sun, streams, max_step, azimuths)
+    return PlaneParallelSolution(slab, float(mu_sun), int(streams), float(max_step), int(azimuths), tolerance)
+
+
+def check_settings(mu_sun: float, streams: int, max_step: float, azimuths: int) -> None:
+    """Check a solve's settings (the scalar solver's and ``validate.plane_parallel_vector``'s).
+
+    Parameters
+    ----------
+    mu_sun : float
+        Cosine of the beam's zenith angle, in (0, 1].
+    streams : int
+        Gauss–Legendre nodes per hemisphere, ≥ 2.
+    max_step : float
+        Largest optical-depth step of the depth grid, > 0.
+    azimuths : int
+        Trapezoid points of the azimuthal modes, ≥ 8.
+
+    Raises
+    ------
+    InputError
+        If a setting is outside its range.
+    """
     if not 0 < mu_sun <= 1:
         raise InputError("mu_sun", mu_sun, "must lie in (0, 1]")
     if streams < 2 or azimuths < 8:
         raise InputError("streams", (streams, azimuths), "need >= 2 streams and >= 8 azimuths")
     if not max_step > 0:
         raise InputError("max_step", max_step, "must be > 0")
-    return PlaneParallelSolution(slab, float(mu_sun), int(streams), float(max_step), int(azimuths), tolerance)

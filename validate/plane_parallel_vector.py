@@ -68,7 +68,7 @@ from skyref.atmosphere.arrays import NUMPY
 from skyref.atmosphere.phase import PhaseMatrix
 from skyref.errors import InputError
 from skyref.validate.plane_parallel import (MAX_ORDERS, MODE_FLOOR, Layer, Phase, PhaseMixture, Slab, attenuation,
-                                            grid, linear_weights, march, mode_products)
+                                            check_settings, grid, linear_weights, march, mode_products)
 
 __all__ = ["Layer", "PhaseMixture", "Slab", "VectorSolution", "meridian_matrix", "phase_matrix", "solve"]
 
@@ -405,10 +405,5 @@ def solve(slab: Slab, mu_sun: float, streams: int = 32, max_step: float = 0.005,
     RuntimeError
         If the orders do not converge within :data:`MAX_ORDERS`.
     """
-    if not 0 < mu_sun <= 1:
-        raise InputError("mu_sun", mu_sun, "must lie in (0, 1]")
-    if streams < 2 or azimuths < 8:
-        raise InputError("streams", (streams, azimuths), "need >= 2 streams and >= 8 azimuths")
-    if not max_step > 0:
-        raise InputError("max_step", max_step, "must be > 0")
+    check_settings(mu_sun, streams, max_step, azimuths)
     return VectorSolution(slab, float(mu_sun), int(streams), float(max_step), int(azimuths), tolerance)

@@ -95,3 +95,21 @@ def test_a_failing_save_leaves_no_file(tmp_path, monkeypatch):
     with pytest.raises(OSError, match="disk full"):
         write_preview(tmp_path / "sky.png", sky())
     assert list(tmp_path.iterdir()) == []
+
+
+def test_the_polarisation_preview_is_degree_as_brightness_and_angle_as_hue():
+    import colorsys
+
+    from skyref.scenes.preview import polarisation_image, polarisation_path
+
+    hue = np.linspace(0, 1, 24, endpoint=False)
+    chi = np.pi * hue                                           # the angle of polarisation, 0–180°
+    degree = np.linspace(0.05, 0.95, 24)
+    radiance = np.full((1, 24, 3), 2.0)
+    q = (2.0 * degree * np.cos(2 * chi))[None, :, None] * np.ones(3)
+    u = (2.0 * degree * np.sin(2 * chi))[None, :, None] * np.ones(3)
+    expected = 255 * np.array([colorsys.hsv_to_rgb(h, 1.0, v) for h, v in zip(hue, degree)])
+    np.testing.assert_allclose(polarisation_image(radiance, q, u)[0], expected, atol=0.51)
+    dark = polarisation_image(np.zeros((1, 1, 3)), np.ones((1, 1, 3)), np.zeros((1, 1, 3)))
+    assert not dark.any()                                         # no intensity: black, not NaN
+    assert polarisation_path("out/sky.exr").name == "sky.polarisation.png"

@@ -10,6 +10,7 @@ from skyref.atmosphere.phase import HenyeyGreenstein, RayleighPhase
 from skyref.atmosphere.stokes import scattered_stokes
 from skyref.errors import InputError
 from skyref.validate import plane_parallel
+from skyref.validate.coulson_tables import MU_SUN, TABLES, TAU, reflected_stokes
 from skyref.validate.plane_parallel_vector import Layer, Slab, meridian_matrix, solve
 
 RAYLEIGH, AIR, HAZE = RayleighPhase(0.0), RayleighPhase(0.03), HenyeyGreenstein(0.7)
@@ -28,21 +29,6 @@ class Circular:
 
 CIRCULAR = Circular()
 
-#: Natraj, Li & Yung 2009 (ApJ 691, 1909), the corrected Coulson, Dave & Sekera (1960) tables as quoted by
-#: sasktran2 (its legacy vector DO tests "Coulsen Albedo 0" and "0.8", and its Coulson docs example, the last two
-#: rows at albedo 0): Rayleigh (ρ = 0), τ = 0.5, ω = 1, μ0 = 0.2, reflected at the top; (μ, φ in degrees, I, Q, U)
-#: for an incident flux π.
-COULSON = {
-    0.0: [(0.02, 0, 0.44129802, -0.01753141, 0.0), (0.4, 0, 0.16889020, 0.01119511, 0.0),
-          (1.0, 0, 0.05300496, 0.03755859, 0.0), (0.02, 60, 0.30091208, -0.15965601, 0.07365528),
-          (0.4, 60, 0.12752450, -0.06066038, 0.05293867), (1.0, 60, 0.05300496, -0.01877930, 0.03252669),
-          (0.02, 30, 0.39444956, -0.06485313, 0.04390364), (0.92, 60, 0.05643322, -0.01979730, 0.03822653)],
-    0.8: [(0.02, 0, 0.47382125, -0.01553672, 0.0), (0.4, 0, 0.23059806, 0.01144320, 0.0),
-          (1.0, 0, 0.13280858, 0.03755859, 0.0), (0.02, 60, 0.33343531, -0.15766132, 0.07365528),
-          (0.4, 60, 0.18923236, -0.06041229, 0.05293867), (1.0, 60, 0.13280858, -0.01877930, 0.03252669)],
-}
-
-
 def direction(u: np.ndarray, azimuth: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """(d, e₁): the unit direction of travel at cosine u and ``azimuth``, and its meridian reference vector ∂d/∂θ."""
     u, azimuth = np.broadcast_arrays(np.asarray(u, dtype=float), np.asarray(azimuth, dtype=float))
@@ -51,12 +37,12 @@ def direction(u: np.ndarray, azimuth: np.ndarray) -> tuple[np.ndarray, np.ndarra
     return d, np.stack([u * np.cos(azimuth), u * np.sin(azimuth), -s], axis=-1)
 
 
-@pytest.fixture(scope="module", params=sorted(COULSON), ids=lambda a: f"albedo{a}")
+@pytest.fixture(scope="module", params=sorted(TABLES), ids=lambda a: f"albedo{a}")
 def coulson(request):
     """(albedo, the solved Coulson slab): 20 streams and Δτ ≤ 0.000625, finer than the defaults for the
     grazing μ = 0.02 (the defaults, 32 streams and Δτ ≤ 0.005, are 1.1e-4 off there, the depth grid's error)."""
-    slab = Slab((Layer(0.5, 1.0, RAYLEIGH),), request.param)
-    return request.param, solve(slab, 0.2, streams=20, max_step=0.000625, azimuths=16)
+    slab = Slab((Layer(TAU, 1.0, RAYLEIGH),), request.param)
+    return request.param, solve(slab, MU_SUN, streams=20, max_step=0.000625, azimuths=16)
 
 
 def test_coulson_tables_are_reproduced(coulson):
@@ -64,9 +50,9 @@ def test_coulson_tables_are_reproduced(coulson):
     its I (measured: 1.8e-6 absolute, 4.9e-6 of I, at μ = 0.02; at most 2.1e-7 elsewhere; 24 streams and
     Δτ ≤ 0.0003125 give 4.4e-7 and 1.2e-6); V is 0 (P34 = 0: nothing creates circular polarisation)."""
     albedo, solution = coulson
-    rows = np.array(COULSON[albedo])
-    stokes = math.pi * solution.reflected_stokes(rows[:, 0], np.radians(rows[:, 1]))
-    assert np.all(np.abs(stokes[:, :3] * [1, -1, 1] - rows[:, 2:]) <= 1e-5 * rows[:, 2:3])
+    mu, azimuth, published = reflected_stokes(albedo)
+    stokes = solution.reflected_stokes(mu, azimuth)
+    assert np.all(np.abs(stokes[:, :3] - published) <= 1e-5 * published[:, :1])
     assert np.all(stokes[:, 3] == 0)
 
 
