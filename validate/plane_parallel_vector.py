@@ -70,7 +70,8 @@ from skyref.errors import InputError
 from skyref.validate.plane_parallel import (MAX_ORDERS, MODE_FLOOR, Layer, Phase, PhaseMixture, Slab, attenuation,
                                             check_settings, grid, linear_weights, march, mode_products)
 
-__all__ = ["Layer", "PhaseMixture", "Slab", "VectorSolution", "meridian_matrix", "phase_matrix", "solve"]
+__all__ = ["Layer", "PhaseMixture", "Slab", "VectorSolution", "meridian_matrix", "observer_reference", "phase_matrix",
+           "solve"]
 
 #: Stokes components solved for: I, Q (cosine series in azimuth), U, V (sine series).
 STOKES = 4
@@ -78,6 +79,36 @@ STOKES = 4
 PARALLEL = 1e-24
 #: Output directions of the node kernel computed at a time (bounds its memory to ~16·rows·2n·azimuths floats).
 ROW_BLOCK = 8
+
+
+def observer_reference(light: ArrayLike, view_azimuth: ArrayLike) -> np.ndarray:
+    """The solver's Stokes reference vector e₁ = ∂d/∂θ of light travelling along ``light``, in skyref's frame.
+
+    In the observer frame (+Z zenith, the sun at azimuth 0, so the beam travels toward azimuth π),
+    e₁ = (d_z d_x/s, d_z d_y/s, −s), s = |(d_x, d_y)|: in the meridian plane, on the nadir side. For
+    vertical light it is the limit at the view's azimuth a (the light's travel azimuth a + π),
+    (−d_z cos a, −d_z sin a, 0), as the solver and the Coulson tables take it. Away from the vertical
+    it is −``atmosphere.stokes.meridian_basis``, which gives the same Q and U.
+
+    Parameters
+    ----------
+    light : array_like
+        Unit directions of travel (observer frame), shape (N, 3).
+    view_azimuth : array_like
+        The views' azimuths (rad) from the sun's, shape (N,).
+
+    Returns
+    -------
+    numpy.ndarray
+        Unit reference vectors ⟂ ``light``, shape (N, 3).
+    """
+    d = np.asarray(light, dtype=float)
+    a = np.asarray(view_azimuth, dtype=float)
+    s = np.hypot(d[:, 0], d[:, 1])
+    safe = np.where(s > 0, s, 1.0)
+    tilted = np.stack([d[:, 2] * d[:, 0] / safe, d[:, 2] * d[:, 1] / safe, -s], axis=-1)
+    vertical = np.stack([-d[:, 2] * np.cos(a), -d[:, 2] * np.sin(a), np.zeros_like(a)], axis=-1)
+    return np.where((s > 0)[:, None], tilted, vertical)
 
 
 def phase_matrix(phase: Phase, cosine: np.ndarray) -> PhaseMatrix:

@@ -1,22 +1,15 @@
 """The fast integrator's polarised estimate (plugins/fast.py, "Polarisation") against the float64 polarised
-single-scattering quadrature and, in the plane-parallel limit, the corrected Coulson, Dave & Sekera tables."""
+single-scattering quadrature (its multiple scattering against the corrected Coulson, Dave & Sekera tables:
+tests/validate/checks/test_coulson_check.py)."""
 
 import dataclasses
 import math
 
 import numpy as np
-import pytest
 
-from skyref.atmosphere.atmosphere import Atmosphere, Constituent
-from skyref.atmosphere.coefficients import ConstantCoefficient
-from skyref.atmosphere.density import ConstantDensity
-from skyref.atmosphere.phase import RayleighPhase
 from skyref.atmosphere.presets import load_atmosphere
-from skyref.atmosphere.stokes import basis_angle, meridian_basis, rotation_matrix
 from skyref.scenes.case import Case, sun_direction
 from skyref.scenes.render import render_case
-from skyref.validate.checks.plane_parallel import PLANET_RADIUS, THICKNESS, TOP_OBSERVER
-from skyref.validate.coulson_tables import MU_SUN, TABLES, TAU, reflected_stokes
 from skyref.validate.single_scattering import single_scattering_stokes
 
 PHYSICAL = load_atmosphere("earth-physical").with_albedo(0.0)   # depolarised Rayleigh, Cornette–Shanks aerosol
@@ -59,29 +52,27 @@ def test_the_scalar_render_is_unchanged_by_the_option():
     np.testing.assert_allclose(polarised.radiance, scalar.radiance, rtol=1e-6)
 
 
-def slab_atmosphere(albedo: float) -> Atmosphere:
-    """The Coulson layer (``validate.coulson_tables``) as a grey slab on the plane-parallel check's huge planet."""
-    constituent = Constituent("rayleigh", ConstantDensity(), scattering=ConstantCoefficient(TAU / THICKNESS),
-                              phase=RayleighPhase(0.0))
-    return Atmosphere("coulson", PLANET_RADIUS, PLANET_RADIUS + THICKNESS, albedo, (constituent,))
+def test_a_depolarising_layer_agrees_with_the_vector_solver():
+    """The IPRT case A1 set-up (Emde et al. 2015, JQSRT 164, 8: one Rayleigh layer, τ = 0.5, black surface)
+    with depolarisation 0.1 and the sun 30° from the zenith: sky views at the bottom and views down at the top,
+    rendered in the plane-parallel limit, against ``validate.plane_parallel_vector`` — I within 0.5 % + 3σ,
+    Q/I and U/I within 0.005 + 3σ, the ``coulson-vector`` check's tolerances."""
+    from skyref.atmosphere.phase import RayleighPhase
+    from skyref.validate.checks.coulson import in_solver_frame, score, slab_atmosphere
+    from skyref.validate.checks.plane_parallel import TOP_OBSERVER
+    from skyref.validate.plane_parallel_vector import Layer, Slab, solve
 
-
-@pytest.mark.parametrize("albedo", sorted(TABLES))
-def test_the_corrected_coulson_tables_are_reproduced(albedo):
-    """Within 0.5 % + 3σ in I and 0.005 + 3σ in Q/I and U/I (issue 17), the views not grazing (μ ≥ 0.4)."""
-    mu, azimuth, published = reflected_stokes(albedo)
-    keep = mu >= 0.4
-    mu, azimuth, published = mu[keep], azimuth[keep], published[keep]
-    views = [(-math.degrees(math.asin(m)), math.degrees(a)) for m, a in zip(mu, azimuth)]
-    case = directions_case(slab_atmosphere(albedo), views, math.degrees(math.asin(MU_SUN)), altitude=TOP_OBSERVER)
-    stokes, stderr = stokes_of(render_case(case, 2 ** 16, pass_spp=2 ** 12, seed=11))
-    stokes, stderr = stokes[:, 1], stderr[:, 1]                       # a grey slab: every channel alike
-    light = -np.array(case.camera["directions"])                      # reflected light travels up, to the eye
-    published_frame = np.stack([mu * np.cos(azimuth), mu * np.sin(azimuth), -np.sqrt(1 - mu * mu)], axis=-1)
-    turn = rotation_matrix(basis_angle(light, meridian_basis(light), published_frame))[:, 1:3, 1:3]
-    stokes[:, 1:] = np.einsum("nij,nj->ni", turn, stokes[:, 1:])
-    intensity = published[:, 0]
-    assert np.all(np.abs(stokes[:, 0] - intensity) <= 0.005 * intensity + 3 * stderr[:, 0])
-    ratio_error = np.abs(stokes[:, 1:] / stokes[:, :1] - published[:, 1:] / published[:, :1])
-    assert np.all(ratio_error <= 0.005 + 3 * stderr[:, 1:] / intensity[:, None])
-    assert np.all(stderr[:, 0] < 0.003 * intensity)
+    slab = slab_atmosphere(0.0, tau=0.5, depolarisation=0.1)
+    solution = solve(Slab((Layer(0.5, 1.0, RayleighPhase(0.1)),), 0.0), math.cos(math.radians(30)), streams=16,
+                     azimuths=16)
+    for altitude, views, expected in (
+            (0.0, [(60, 40), (30, 110), (80, 200)], solution.sky_stokes),
+            (TOP_OBSERVER, [(-60, 40), (-30, 110), (-75, 200)], solution.reflected_stokes)):
+        case = directions_case(slab, views, 60.0, altitude=altitude)
+        rendered = render_case(case, 2 ** 15, pass_spp=2 ** 11, seed=21)
+        stokes, stderr = (x[:, 1] for x in stokes_of(rendered))
+        mu = np.sin(np.radians(np.abs([e for e, _ in views])))
+        reference = expected(mu, np.radians([a for _, a in views]))[:, :3]
+        stokes, stderr = in_solver_frame(-np.array(case.camera["directions"]), np.radians([a for _, a in views]),
+                                         stokes, stderr)
+        assert score(reference, stokes, stderr) <= 1.0, (reference, stokes, stderr)

@@ -6,11 +6,12 @@ One module per check, each a function ``check(variant) -> CheckResult`` (``resul
 et al. 1999), ``plane_parallel`` (the fast integrator vs the successive-orders solver of
 ``validate.plane_parallel`` on a homogeneous slab), ``plane_parallel_aerosol`` (the same with
 earth-bruneton's exponential Rayleigh + HG aerosol + ozone profiles, solved on many layers,
-``validate.stratified_slab``), ``clear_sky`` (horizontal irradiance of a spectral render vs pvlib's
-SPECTRL2, ``validate.spectrl2``), ``integrators`` (the fast integrator vs Mitsuba's
-``volpathmis``, per-pixel χ²) and ``hard_skies`` (the same χ² pooled over haze, twilight and Mars
-skies). ``run_checks`` runs them in that order; ``write_validation`` writes ``validation.json``
-(layout in docs/CONTRACT.md), ``read_validation`` reads it back.
+``validate.stratified_slab``), ``coulson`` (the polarised fast integrator vs the corrected
+Coulson, Dave & Sekera tables, ``validate.coulson_tables``), ``clear_sky`` (horizontal irradiance
+of a spectral render vs pvlib's SPECTRL2, ``validate.spectrl2``), ``integrators`` (the fast
+integrator vs Mitsuba's ``volpathmis``, per-pixel χ²) and ``hard_skies`` (the same χ² pooled over
+haze, twilight and Mars skies). ``run_checks`` runs them in that order; ``write_validation`` writes
+``validation.json`` (layout in docs/CONTRACT.md), ``read_validation`` reads it back.
 """
 
 import json
@@ -21,12 +22,13 @@ from typing import Any
 
 from skyref.errors import InputError
 from skyref.files import write_json
-from skyref.validate.checks import (clear_sky, hard_skies, integrators, optical_depth, plane_parallel,
+from skyref.validate.checks import (clear_sky, coulson, hard_skies, integrators, optical_depth, plane_parallel,
                                     plane_parallel_aerosol, rayleigh, transmittance)
 from skyref.validate.checks.result import VARIANTS, Check, CheckResult, timed
 
 CHECKS: tuple[Check, ...] = (optical_depth.check, transmittance.check, rayleigh.check, plane_parallel.check,
-                              plane_parallel_aerosol.check, clear_sky.check, integrators.check, hard_skies.check)
+                              plane_parallel_aerosol.check, coulson.check, clear_sky.check, integrators.check,
+                              hard_skies.check)
 
 
 def run_checks(variant: str, progress: Callable[[CheckResult], None] | None = None) -> list[CheckResult]:

@@ -53,7 +53,7 @@ def test_the_real_quick_validation_runs_every_check(tmp_path, capsys):
     code = main(["validate", "--quick", "--output", str(tmp_path)])
     data = json.loads((tmp_path / "validation.json").read_text())
     assert [c["name"] for c in data["checks"]] == ["optical-depth-quad", "fast-transmittance", "rayleigh-bodhaine",
-                                                  "plane-parallel", "plane-parallel-aerosol", "clear-sky-spectrl2",
-                                                  "integrators-chi2", "integrators-chi2-hard"]
+                                                  "plane-parallel", "plane-parallel-aerosol", "coulson-vector",
+                                                  "clear-sky-spectrl2", "integrators-chi2", "integrators-chi2-hard"]
     assert code == (0 if data["passed"] else 1)
     assert data["seconds"] < 120  # measured on one core: 81 s, 53 of them integrators-chi2-hard
