@@ -1022,7 +1022,8 @@ class FastCore:
         return (tuple(dr.select(where, a, b) for a, b in zip(new_product, product)),
                 dr.select(where, new_frame, frame), dr.select(where, new_direction, direction))
 
-    def sun_stokes(self, product, frame, d64, s64, per_constituent, on_surface, contribution, totals) -> tuple:
+    def sun_stokes(self, product, frame, d64, s64, per_constituent, on_surface, active, contribution,
+                   totals) -> tuple:
         """The Stokes sums and the intensity after a next-event estimate's scalar contribution.
 
         The estimate carries contribution × P·c to the camera, P the path's normalised Mueller product
@@ -1042,6 +1043,8 @@ class FastCore:
             βsc,c at the sun's collision (m⁻¹).
         on_surface : mi.Bool
             Whether the vertex is a surface (the ground or a shape).
+        active : mi.Bool
+            The lanes whose estimate counts: elsewhere the collision's βsc may be NaN, and 0 × NaN is not 0.
         contribution : mi.UnpolarizedSpectrum
             The scalar estimator's contribution (the irradiance's unit per sr).
         totals : tuple of mi.UnpolarizedSpectrum
@@ -1055,6 +1058,7 @@ class FastCore:
         column = unpolarised_column(-s64, -d64, frame, *self.scatterers(per_constituent))
         surface = first_column(identity(dr.width(d64)))
         carried = apply(product, tuple(dr.select(on_surface, a, b) for a, b in zip(surface, column)))
+        carried = tuple(mi.UnpolarizedSpectrum(dr.select(active, k, 0.0)) for k in carried)
         return tuple(total + contribution * k for total, k in zip(totals, carried[1:])), contribution * carried[0]
 
     def polarised_vertex(self, product, frame, d64, new_d64, per_constituent, on_surface, active) -> tuple:
@@ -1206,7 +1210,7 @@ class FastCore:
             contribution = mi.UnpolarizedSpectrum(dr.select(active, weight * value * t_sun * irradiance, 0.0))
             if dr.hint(self.polarized, mode="scalar"):
                 stokes, contribution = self.sun_stokes(mueller, frame, d64, s64, c.sun_constituents, on_surface,
-                                                       contribution, stokes)
+                                                       active, contribution, stokes)
             result += contribution
             order1, order2, order3, surface, inscatter = self.tally(depth, contribution, surface_scale, order1, order2,
                                                                     order3, surface, inscatter)

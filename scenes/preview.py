@@ -231,13 +231,37 @@ def polarisation_path(exr_path: str | os.PathLike) -> Path:
     return Path(exr_path).with_suffix(".polarisation.png")
 
 
+def linear_polarisation(radiance: np.ndarray, q: np.ndarray, u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The degree and angle of linear polarisation of the luminance-weighted Stokes vector.
+
+    (I, Q, U) = Σ_c w_c (R_c, Q_c, U_c), w the Rec.709 weights (``LUMINANCE_WEIGHTS``): the degree
+    √(Q² + U²)/I clipped to [0, 1] (0 where I ≤ 0) and the angle ½ atan2(U, Q) from the reference "up"
+    toward the image's left (``skyref.atmosphere.stokes``).
+
+    Parameters
+    ----------
+    radiance : numpy.ndarray
+        Intensity R, G, B (the mode's units), shape (H, W, 3).
+    q, u : numpy.ndarray
+        Stokes Q and U per channel, same units and shape.
+
+    Returns
+    -------
+    tuple of numpy.ndarray
+        (degree, dimensionless in [0, 1]; angle (rad) in (−π/2, π/2]), each shape (H, W).
+    """
+    i, q, u = (np.asarray(x, dtype=float) @ LUMINANCE_WEIGHTS for x in (radiance, q, u))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        degree = np.where(i > 0, np.clip(np.hypot(q, u) / i, 0.0, 1.0), 0.0)
+    return degree, 0.5 * np.arctan2(u, q)
+
+
 def polarisation_image(radiance: np.ndarray, q: np.ndarray, u: np.ndarray) -> np.ndarray:
     """The degree and angle of linear polarisation as an 8-bit RGB image.
 
-    Of the luminance-weighted Stokes vector (I, Q, U) = Σ_c w_c (R_c, Q_c, U_c), w the Rec.709 weights
-    (``LUMINANCE_WEIGHTS``): value (brightness) the degree √(Q² + U²)/I clipped to [0, 1] (0 where
-    I ≤ 0), hue the angle ½ atan2(U, Q) from the reference "up" toward the image's left, 0° red,
-    60° green, 120° blue, back to red at 180° (``skyref.atmosphere.stokes``), saturation 1.
+    Of the luminance-weighted Stokes vector (``linear_polarisation``): value (brightness) the degree,
+    hue the angle from the reference "up" toward the image's left, 0° red, 60° green, 120° blue, back
+    to red at 180° (``skyref.atmosphere.stokes``), saturation 1.
 
     Parameters
     ----------
@@ -251,10 +275,8 @@ def polarisation_image(radiance: np.ndarray, q: np.ndarray, u: np.ndarray) -> np
     numpy.ndarray
         uint8, shape (H, W, 3).
     """
-    i, q, u = (np.asarray(x, dtype=float) @ LUMINANCE_WEIGHTS for x in (radiance, q, u))
-    with np.errstate(divide="ignore", invalid="ignore"):
-        degree = np.where(i > 0, np.clip(np.hypot(q, u) / i, 0.0, 1.0), 0.0)
-    sector = 6 * np.mod(0.5 * np.arctan2(u, q), np.pi) / np.pi     # hue in sixths of the circle
+    degree, angle = linear_polarisation(radiance, q, u)
+    sector = 6 * np.mod(angle, np.pi) / np.pi     # hue in sixths of the circle
     # Saturated HSV → RGB: red falls from sector 1 to 2 and rises from 4 to 5; green peaks on
     # sectors 1–3, blue on 3–5.
     rgb = np.clip(np.stack([np.abs(sector - 3) - 1, 2 - np.abs(sector - 2), 2 - np.abs(sector - 4)], axis=-1),

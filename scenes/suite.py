@@ -11,11 +11,12 @@ from 2 m, 2 km (its default view) and 10 km, earth-bruneton and earth-preetham a
 40° to the left of the view, 5° in front of it: forward glow, 15° behind it: back-scatter),
 rgb and spectral, each with the perspective camera of its scene's default view
 (``scenes.aerial.DEFAULT_VIEWS``) — 485 in all. The quick subset is a handful of them at low
-resolution, one of them aerial, for ``skyref demo`` and CI.
+resolution, one of them aerial, for ``skyref demo`` and CI. ``polarized_suite`` makes every Case of
+either polarised (``skyref suite --polarized``): the same ids, other Cases, so other references.
 """
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from itertools import product
 
 from skyref.atmosphere.presets import load_atmosphere
@@ -337,3 +338,22 @@ def quick_suite(width: int = 48, spp: int = 1024) -> list[SuiteCase]:
     return ([suite_case(*spec, width=width, spp=spp) for spec in QUICK]
             + [black_ground_case(QUICK_BLACK_GROUND_SUN, width, spp),
                aerial_suite_case(*QUICK_AERIAL, size=QUICK_AERIAL_SIZE, spp=spp)])
+
+
+def polarized_suite(cases: list[SuiteCase]) -> list[SuiteCase]:
+    """The same Cases solved for polarised light (``Case.polarized``), under the same ids and spp.
+
+    Their Case JSON adds ``"polarized": true``, so their references are cached under other keys; the
+    ids stay, so an engine's images ``<case id>.exr`` are scored against the polarised intensity.
+
+    Parameters
+    ----------
+    cases : list of SuiteCase
+        The Cases (of ``standard_suite`` or ``quick_suite``).
+
+    Returns
+    -------
+    list of SuiteCase
+        The polarised Cases, in order.
+    """
+    return [replace(c, case=replace(c.case, polarized=True)) for c in cases]

@@ -111,6 +111,19 @@ def _baseline(path: str | None) -> dict | None:
     return load_scores(path, "--baseline")
 
 
+def _comparable(baseline: dict | None, path: str | None, polarized: bool) -> None:
+    """Check, before any work, that the ``--baseline`` scores the intensity this run scores (InputError if not).
+
+    ``validate.regression.check_comparable``: a scalar and a polarised run differ by polarisation, not by
+    the models.
+    """
+    if baseline is None:
+        return
+    from skyref.validate.regression import check_comparable
+
+    check_comparable(baseline, polarized, "--baseline", path)
+
+
 def _verdict(scores: dict, baseline: dict | None, path: str | None) -> int:
     """Exit code of a regression check against the ``baseline`` scores read from ``path`` (0 when none is given)."""
     if baseline is None:
@@ -157,8 +170,10 @@ def _score(args: argparse.Namespace) -> int:
     report = _output_folder(args.report, "--report") if args.report else None
     reference = read_reference(args.reference)
     case = Case.from_dict(reference.case)
+    _comparable(baseline, args.baseline, case.polarized)
     result = case_result(Path(args.reference).stem, case, reference, models)
-    scores = {**result.to_json(), "reference": str(args.reference), "case": reference.case}
+    scores = {**result.to_json(), "reference": str(args.reference), "case": reference.case,
+              "polarized": case.polarized}
     print(format_leaderboards([result]))
     if args.json:
         write_json(Path(args.json), scores)
@@ -289,10 +304,12 @@ RESUME_SUITE = "rerun the same command to resume: the kept references and passes
 
 def _suite(args: argparse.Namespace) -> int:
     from skyref.scenes.gbuffer import GBUFFER_SUFFIX
-    from skyref.scenes.suite import quick_suite, standard_suite
+    from skyref.scenes.suite import polarized_suite, quick_suite, standard_suite
     from skyref.validate.suite import export_cases
 
     cases = quick_suite() if args.quick else standard_suite()
+    if args.polarized:
+        cases = polarized_suite(cases)
     if args.export_cases:
         paths = export_cases(cases, args.export_cases)
         print(f"{len(paths)} Cases written to {args.export_cases} (<case id>.json and <case id>{GBUFFER_SUFFIX})")
@@ -305,6 +322,7 @@ def _suite(args: argparse.Namespace) -> int:
     if not builtin and not args.model and not args.model_images:
         raise InputError("--no-builtin", None, "leaves nothing to score: give --model-images DIR or --model NAME")
     baseline = _baseline(args.baseline)
+    _comparable(baseline, args.baseline, args.polarized)
     scores = _run_suite(cases, args.out, _image_models(args.model, builtin), args.model_images, args.quiet,
                         args.scheduler, _sun_models(args.model, builtin), args.validation, args.all_threads,
                         args.engine_name)
@@ -577,6 +595,9 @@ def parser() -> argparse.ArgumentParser:
                        help="the --model-images engine's name in the scores and report (default: DIR's name)")
     suite.add_argument("--no-builtin", action="store_true",
                        help="score no built-in model unless --model names it (e.g. the engine alone)")
+    suite.add_argument("--polarized", action="store_true",
+                       help="polarised references (the fast integrator's vector radiative transfer): models are "
+                            "scored against their intensity I (default: the scalar intensity of the literature)")
     suite.add_argument("--export-cases", metavar="DIR", help="write the Cases as DIR/<case id>.json and stop")
     suite.add_argument("--baseline", metavar="OLD.json", help="exit 1 if any metric got worse than in OLD.json")
     suite.add_argument("--scheduler", metavar="ADDRESS",

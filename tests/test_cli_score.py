@@ -44,7 +44,8 @@ def test_score_writes_the_contract_json_and_the_report(reference, tmp_path, caps
     assert "nishita-1993" in stdout and "fog-exp" in stdout  # the leaderboard
     assert str(report / "report.html") in stdout
     scores = strict_json(out.read_text())
-    assert set(scores) == {"id", "reference", "case", "models"}
+    assert set(scores) == {"id", "reference", "case", "models", "polarized"}
+    assert scores["polarized"] is False
     assert scores["reference"] == str(reference)
     assert scores["case"] == read_reference(reference).case
     assert set(scores["models"]) == {"nishita-1993", "fog-exp"}

@@ -36,6 +36,7 @@ from collections.abc import Callable
 from typing import Any
 
 from skyref.validate import metrics as metrics_module
+from skyref.validate.results import INTENSITY, polarized
 
 
 def main_metrics() -> tuple[str, ...]:
@@ -316,10 +317,11 @@ def format_leaderboard(board: dict[str, Any]) -> str:
 
 
 def format_leaderboards(results: list) -> str:
-    """The terminal tables of ``results``.
+    """The terminal tables of ``results``, below the line that says which intensity they score.
 
-    The sky leaderboard, and the aerial one after it when there are aerial Cases (the sky table is left
-    out when there are only aerial Cases).
+    "scores against the scalar intensity (...)" or "... the polarised intensity (...)"
+    (``results.INTENSITY``), then the sky leaderboard, and the aerial one after it when there are aerial
+    Cases (the sky table is left out when there are only aerial Cases).
 
     Parameters
     ----------
@@ -329,7 +331,7 @@ def format_leaderboards(results: list) -> str:
     Returns
     -------
     str
-        The tables, separated by a blank line.
+        The line and the tables, the tables separated by a blank line.
     """
     aerial = aerial_leaderboard(results)
     sky = leaderboard(results)
@@ -337,7 +339,7 @@ def format_leaderboards(results: list) -> str:
     if aerial["cases"]:
         tables.append("aerial perspective (final image on the surfaces, its transmittance and in-scattering):\n"
                       + format_leaderboard(aerial))
-    return "\n\n".join(tables)
+    return f"scores against {INTENSITY[polarized(r.case for r in results)]}\n" + "\n\n".join(tables)
 
 
 def _short(value: Any) -> str:

@@ -3,10 +3,10 @@
 Drawn with matplotlib's object-oriented API on the Agg canvas (``Figure`` +
 ``FigureCanvasAgg``), so importing this module changes no global matplotlib state
 and needs no display. Images are thumbnails and heat maps of ``CaseResult``s
-(``validate.results``); plots are curves along the solar almucantar and principal
-plane, error against sun elevation, maps of the reference's luminance and
-chromaticity, and for the distance ladder in-scattering and transmittance against
-distance.
+(``validate.results``) and a polarised reference's degree and angle of linear
+polarisation; plots are curves along the solar almucantar and principal plane, error
+against sun elevation, maps of the reference's luminance and chromaticity, and for the
+distance ladder in-scattering and transmittance against distance.
 
 Conventions:
 
@@ -43,7 +43,7 @@ from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from PIL import Image
 
-from skyref.scenes.preview import auto_exposure, rgb_luminance, tone_mapped
+from skyref.scenes.preview import auto_exposure, linear_polarisation, polarisation_image, rgb_luminance, tone_mapped
 
 HEAT_LIMIT = 0.5
 """Relative errors are shown clipped to ±HEAT_LIMIT (±50 %)."""
@@ -155,6 +155,57 @@ def thumbnail(image: np.ndarray, exposure: float) -> bytes:
         PNG.
     """
     return png_bytes(tone_mapped(finite_image(image), exposure))
+
+
+def _stokes_image(reference, component: str) -> np.ndarray | None:
+    """A reference's Stokes component ``component`` (``S1``: Q, ``S2``: U) as an (H, W, 3) image, or None.
+
+    Parameters
+    ----------
+    reference : Reference
+        The reference (``scenes.reference``); a polarised one has ``S1.R/G/B`` … channels.
+    component : str
+        "S1", "S2" or "S3".
+
+    Returns
+    -------
+    numpy.ndarray or None
+        float64, the Case's units, non-finite values 0; None without those channels.
+    """
+    names = [f"{component}.{c}" for c in "RGB"]
+    channels = getattr(reference, "channels", None) or {}
+    if not all(name in channels for name in names):
+        return None
+    return finite_image(np.stack([channels[name] for name in names], axis=-1))
+
+
+def polarisation_images(result) -> tuple[bytes, bytes, float] | None:
+    """A polarised reference's degree and angle of linear polarisation as PNGs, or None for a scalar one.
+
+    Both of the luminance-weighted Stokes vector (``scenes.preview.linear_polarisation``): the degree
+    as grey, 0 black to 1 white; the angle as ``scenes.preview.polarisation_image`` draws it (hue the
+    angle, brightness the degree).
+
+    Parameters
+    ----------
+    result : CaseResult
+        The Case and its reference.
+
+    Returns
+    -------
+    tuple or None
+        (degree PNG, angle PNG, the largest degree on the scored pixels, dimensionless; NaN if none), or
+        None if the reference has no ``S1``/``S2`` channels.
+    """
+    q, u = _stokes_image(result.reference, "S1"), _stokes_image(result.reference, "S2")
+    if q is None or u is None:
+        return None
+    radiance = finite_image(result.reference.radiance)
+    degree, _ = linear_polarisation(radiance, q, u)
+    grey = np.repeat(np.round(255 * degree)[..., None], 3, axis=-1).astype(np.uint8)
+    scored = degree[np.asarray(result.valid, dtype=bool)]
+    return (png_bytes(grey), png_bytes(polarisation_image(radiance, q, u)),
+            float(scored.max()) if scored.size else math.nan)
 
 
 def relative_error(result, model_image: np.ndarray) -> np.ndarray:

@@ -6,6 +6,10 @@ noise_floor)``: a change smaller than the references' own noise (the metric's
 ``noise_floor_*``) or than a small relative slack is not a regression. The metrics checked
 are those of ``metrics.REGISTRY`` marked ``regression``. Works on the JSON of ``skyref score``
 (one reference) and of ``skyref suite`` (many).
+
+Scores against a polarised reference's intensity and against the scalar one differ by the few per
+cent polarisation makes, which is not a change of the model: ``check_comparable`` refuses a baseline of
+the other kind, read from the Cases the scores JSON records (``"case"``'s ``"polarized"``).
 """
 
 import json
@@ -28,6 +32,8 @@ METRICS = tuple(metric.name for metric in checked_metrics())
 RELATIVE = 0.02
 #: Noise slack of the tolerance, × the baseline's noise floor: a change within the references' own noise is none.
 NOISE_FACTOR = 2.0
+#: How ``check_comparable`` names the intensity of references that are polarised (True) or not.
+INTENSITY_KIND = {False: "scalar", True: "polarised"}
 
 
 @dataclass(frozen=True)
@@ -84,6 +90,53 @@ def load_scores(path: str | Path, field: str = "scores") -> dict[str, Any]:
     return scores
 
 
+def scores_polarized(scores: dict[str, Any]) -> set[bool]:
+    """Whether the references of a scores JSON are polarised, for each kind among its Cases.
+
+    Parameters
+    ----------
+    scores : dict
+        A scores JSON (``load_scores``); a Case without ``"polarized"`` is scalar, as in files written
+        before scores could be polarised.
+
+    Returns
+    -------
+    set of bool
+        {False}, {True}, both, or empty for a JSON without Cases.
+    """
+    cases = [entry.get("case") for entry in scores["cases"]] if "cases" in scores else [scores.get("case")]
+    return {bool((case or {}).get("polarized", False)) for case in cases}
+
+
+def check_comparable(baseline: dict[str, Any], polarized: bool, field: str = "baseline",
+                     path: str | Path | None = None) -> None:
+    """Check that ``baseline`` scores the same intensity as a run whose references are ``polarized``.
+
+    Parameters
+    ----------
+    baseline : dict
+        The baseline scores JSON.
+    polarized : bool
+        Whether this run's references are polarised.
+    field : str
+        The name the error gives the baseline (a command-line option).
+    path : str or Path, optional
+        The baseline's file, for the error (default: "scores JSON").
+
+    Raises
+    ------
+    InputError
+        If the baseline holds references of the other kind: the scores would differ by polarisation, not
+        by the model.
+    """
+    kinds = scores_polarized(baseline)
+    if kinds - {polarized}:
+        theirs, ours = " and ".join(INTENSITY_KIND[kind] for kind in sorted(kinds)), INTENSITY_KIND[polarized]
+        raise InputError(field, str(path or "scores JSON"),
+                         f"scores the {theirs} intensity and this run the {ours} one: a regression check needs a "
+                         f"baseline scored against the {ours} intensity too")
+
+
 def _by_case(scores: dict[str, Any]) -> dict[str, dict[str, Any]]:
     """case id → {model: entry}, for single-reference and suite scores alike."""
     if "cases" in scores:
@@ -113,8 +166,10 @@ def regressions(scores: dict[str, Any], baseline: dict[str, Any]) -> list[Regres
     Raises
     ------
     InputError
-        If either is neither a score nor a suite scores JSON.
+        If either is neither a score nor a suite scores JSON, or they score different intensities
+        (``check_comparable``).
     """
+    check_comparable(baseline, scores_polarized(scores) == {True})
     found = []
     current = _by_case(scores)
     for case, models in _by_case(baseline).items():

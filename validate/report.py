@@ -9,7 +9,8 @@ descriptions, reasons, case ids, atmosphere names, paths, the title, metric name
 script). Numbers are shown to 3 significant digits (integers whole). Every table of scores sorts
 by a column when its header is clicked (:data:`SORT_SCRIPT`).
 
-Contents:
+Contents, below the statement of which intensity the scores are against (``<p id="intensity">``:
+the scalar one of the literature, or that of polarised references, ``results.INTENSITY``):
 
 1. the leaderboard (``validate.leaderboard``): models × main metrics, mean over the
    Cases covered with the worst Case and the mean noise floor; values that were not
@@ -21,7 +22,8 @@ Contents:
    of Bruneton 2017 and Hillaire 2020 next to Hillaire's published figure for Bruneton's model
    (``validate.paper_figures``);
 3. the gallery, one block per Case: the reference's thumbnail (tone-mapped, ``scenes.preview``)
-   with the heat maps' colour bar first, then for each model its thumbnail at the reference's
+   with the heat maps' colour bar first, for a polarised reference its degree and angle of linear
+   polarisation next (``plots.polarisation_images``), then for each model its thumbnail at the reference's
    exposure and its signed relative-error heat map (``validate.plots``), or its reason when it does
    not cover the Case, wrapped to the window's width (the reference always leads its block);
    then the interactive comparison of one Case at a time (``validate.compare``);
@@ -66,6 +68,7 @@ from skyref.validate.experiments.result import read_results
 from skyref.validate.leaderboard import (NOISE_FLOOR_PREFIX, NOT_SCORED, SIGNIFICANT_PREFIX, aerial_leaderboard,
                                          aerial_metrics, leaderboard, main_metrics, number)
 from skyref.validate.leaderboard import description as metric_description
+from skyref.validate.results import INTENSITY, polarized
 
 REPORT_NAME = "report.html"
 """The file name used when ``write_report`` is given a folder."""
@@ -235,7 +238,7 @@ def report_html(results: list, title: str = "skyref report", sunlight: dict[str,
         f"Radiance is in each Case's mode units: in rgb mode {plots.radiance_unit('rgb')}, each channel at "
         f"its wavelength; in spectral mode linear Rec.709 of the ASTM G173 sun, {plots.radiance_unit('spectral')}. "
         "Relative metrics are fractions (0.01 = 1 %). Click a table's header to sort by it.</p>"
-        if scored else f'<p class="meta">Generated {stamp}.</p>',
+        + _intensity_statement(results) if scored else f'<p class="meta">Generated {stamp}.</p>',
         *scored,
         sunlight_report.section(sunlight, _img, order),
         experiments_report.section(experiments or [], _img),
@@ -247,6 +250,22 @@ def report_html(results: list, title: str = "skyref report", sunlight: dict[str,
 
 
 # --- sections ------------------------------------------------------------------------
+
+#: What the references' intensity is, after ``results.INTENSITY`` (HTML text), by whether they are polarised.
+INTENSITY_NOTE = {False: "each reference solves the scalar radiative transfer equation, without polarisation "
+                         "(skyref suite --polarized scores against polarised references).",
+                  True: "each reference solves the vector radiative transfer equation for the Stokes vector "
+                        "(skyref suite --polarized, or a polarised reference); its R, G, B are the intensity I, "
+                        "a few per cent from the scalar solution. The images section shows each Case's degree "
+                        "and angle of linear polarisation beside its reference."}
+
+
+def _intensity_statement(results: list) -> str:
+    """Which intensity the scores are against: ``<p id="intensity" data-intensity="scalar|polarised">``."""
+    polarised = polarized(r.case for r in results)
+    return (f'<p id="intensity" class="meta" data-intensity="{"polarised" if polarised else "scalar"}">'
+            f"<strong>Scores against {escape(INTENSITY[polarised])}</strong>: {INTENSITY_NOTE[polarised]}</p>")
+
 
 SKY_BOARD_NOTE = ("Mean over the sky Cases each model covers (sorted by mean rrmse), the worst Case, and the mean "
                   "noise floor: the same metric for the reference's own Monte Carlo noise, below which a difference "
@@ -405,10 +424,27 @@ def _gallery_block(result, order: list[str], anchor: str, bar: str) -> str:
     reference = _tile("reference", _img(plots.thumbnail(result.reference.radiance, exposure),
                                         f"reference of {result.case_id}", "thumb")
                       + f'<span class="small">exposure {_number(exposure)}</span>' + bar, "ref")
-    tiles = [reference, *(_model_tile(result, name, exposure) for name in order)]
+    tiles = [reference, *_polarisation_tiles(result), *(_model_tile(result, name, exposure) for name in order)]
     return (f'<div class="case-block"><h3><a href="#{anchor}">{escape(str(result.case_id))}</a></h3>'
             f'<p class="small">{escape(_case_summary(result.case))}</p>'
             f'<div class="tiles">{"".join(tiles)}</div></div>')
+
+
+def _polarisation_tiles(result) -> list[str]:
+    """A polarised reference's degree and angle of linear polarisation tiles (``plots.polarisation_images``).
+
+    None for a scalar reference.
+    """
+    images = plots.polarisation_images(result)
+    if images is None:
+        return []
+    degree, angle, largest = images
+    return [_tile("DoLP", _img(degree, f"degree of linear polarisation of {result.case_id}", "thumb")
+                  + f'<span class="small">degree of linear polarisation, black 0 to white 1; largest '
+                    f"{_number(largest)}</span>", "pol"),
+            _tile("AoLP", _img(angle, f"angle of linear polarisation of {result.case_id}", "thumb")
+                  + '<span class="small">angle of linear polarisation from the image\'s up toward its left: '
+                    "hue 0° red, 60° green, 120° blue; brightness the degree</span>", "pol")]
 
 
 def _tile(caption: str, body: str, css_class: str = "") -> str:

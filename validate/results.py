@@ -5,12 +5,49 @@ runner (``validate.suite``/``skyref score``) builds them, ``validate.report``
 draws them, and ``to_json`` writes the scores JSON of docs/CONTRACT.md. On an aerial
 Case (``validate.aerial``) a model's image is its final image, composited on the
 reference's G-buffer, and ``ModelResult.aerial`` holds its two terms.
+
+The scores are against the references' intensity: the scalar radiative transfer of the literature,
+or a polarised reference's I (``Case.polarized``); ``polarized`` says which for a run's Cases, and
+``INTENSITY`` how the report and the command line word it.
 """
 
+from collections.abc import Iterable
 from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
+
+from skyref.errors import InputError
+
+#: What the scores are against, by whether the references are polarised (``polarized``): the words of
+#: the report's statement and of the command line's line above the leaderboards.
+INTENSITY = {False: "the scalar intensity (scalar radiative transfer, as in the literature)",
+             True: "the polarised intensity (vector radiative transfer: the I of the Stokes vector)"}
+
+
+def polarized(cases: Iterable[Any]) -> bool:
+    """Whether the references of ``cases`` are polarised: every one (True) or none (False).
+
+    Parameters
+    ----------
+    cases : iterable of Case
+        A run's Cases (``scenes.case.Case``); none: False.
+
+    Returns
+    -------
+    bool
+        True if every Case is polarised.
+
+    Raises
+    ------
+    InputError
+        If some are polarised and some not: their scores would share one leaderboard and one verdict
+        though they are against different intensities.
+    """
+    kinds = {bool(case.polarized) for case in cases}
+    if len(kinds) > 1:
+        raise InputError("cases", "polarised and scalar", "a run scores one intensity: score them in two runs")
+    return kinds == {True}
 
 
 @dataclass

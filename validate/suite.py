@@ -9,7 +9,9 @@ missing references are rendered on the cluster first, one task per Case: workers
 the Case as plain data and return the arrays (``cache.render_missing``), this process
 writes the cache, so workers need no shared filesystem. The sun models are then scored on the
 sunlight Cases of the suite's atmospheres (``validate.sunlight``): ``scores.json`` gains its
-``"sunlight"`` entry and the report its sunlight section.
+``"sunlight"`` entry and the report its sunlight section. The Cases are all scalar or all polarised
+(``results.polarized``; ``scenes.suite.polarized_suite``): the models, and the engine's images, are
+scored against the references' intensity, and ``scores.json`` says which (``"polarized"``).
 """
 
 import os
@@ -32,7 +34,7 @@ from skyref.validate.evaluate import case_result, model_result
 from skyref.validate.leaderboard import aerial_leaderboard, leaderboard
 from skyref.validate.metrics import check_model_image
 from skyref.validate.report import write_report
-from skyref.validate.results import CaseResult, ModelResult
+from skyref.validate.results import CaseResult, ModelResult, polarized
 from skyref.validate.sunlight import sunlight_scores
 
 
@@ -169,10 +171,11 @@ def suite_scores(results: list[CaseResult]) -> dict[str, Any]:
     Returns
     -------
     dict
-        {"cases", "leaderboard", "aerial_leaderboard"}, JSON-ready.
+        {"polarized", "cases", "leaderboard", "aerial_leaderboard"}, JSON-ready; "polarized" whether the
+        scores are against polarised references' intensity (``results.polarized``).
     """
-    return {"cases": [r.to_json() for r in results], "leaderboard": leaderboard(results),
-            "aerial_leaderboard": aerial_leaderboard(results)}
+    return {"polarized": polarized(r.case for r in results), "cases": [r.to_json() for r in results],
+            "leaderboard": leaderboard(results), "aerial_leaderboard": aerial_leaderboard(results)}
 
 
 def render_on_cluster(cases: list[SuiteCase], cache: ReferenceCache, scheduler: Any) -> dict[str, str]:
@@ -335,10 +338,12 @@ def run_suite(cases: list[SuiteCase], out: str | os.PathLike, models: list[Any],
     Raises
     ------
     InputError
-        If the engine's name or an engine image is bad.
+        If the engine's name or an engine image is bad, or the Cases mix polarised and scalar ones
+        (before any work).
     ModelError
         If a model raises or returns bad values.
     """
+    polarized(c.case for c in cases)  # one intensity a run: InputError before any work
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     cache = ReferenceCache(out / "references", deterministic)

@@ -25,7 +25,7 @@ if TYPE_CHECKING:
 #: experiment name → its module in this package, in the order the report shows them.
 EXPERIMENTS = {"scattering-orders": "scattering_orders", "spectral-vs-rgb": "spectral_vs_rgb",
                "ozone": "ozone", "other-planets": "other_planets",
-               "phase-functions": "phase_functions"}
+               "phase-functions": "phase_functions", "scalar-vs-vector": "scalar_vs_vector"}
 
 
 def experiment_module(name: str) -> ModuleType:

@@ -2,9 +2,9 @@
 
 ``image_grid``: rows of images side by side, the row's label in its first title. A panel is either radiance
 (H, W, 3), tone-mapped (``scenes.preview.tone_mapped``) at its row's exposure — the ``auto_exposure`` of the row's first
-radiance panel, so a row compares like with like — or a signed relative error (H, W), drawn on a
-diverging map clipped at ±``error_limit`` (red: brighter than the row's first image), grey
-where undefined.
+radiance panel, so a row compares like with like —, an 8-bit RGB picture (H, W, 3) uint8, drawn as it is, or a
+signed relative error (H, W), drawn on a diverging map clipped at ±``error_limit`` (red: brighter than the row's
+first image), grey where undefined.
 """
 
 import numpy as np
@@ -24,7 +24,8 @@ def image_grid(rows: list[tuple[str, list[Panel]]], error_limit: float = 0.1) ->
     Parameters
     ----------
     rows : list of (str, list of Panel)
-        Per row its label and panels: (title, radiance (H, W, 3) or signed relative error (H, W)).
+        Per row its label and panels: (title, radiance (H, W, 3), an 8-bit picture (H, W, 3) uint8 or signed
+        relative error (H, W)).
     error_limit : float
         The error maps' colour range ±, dimensionless.
 
@@ -42,7 +43,7 @@ def image_grid(rows: list[tuple[str, list[Panel]]], error_limit: float = 0.1) ->
     norm = Normalize(-error_limit, error_limit)
     mappable = None
     for r, (label, panels) in enumerate(rows):
-        radiance = [image for _, image in panels if image.ndim == 3]
+        radiance = [image for _, image in panels if image.ndim == 3 and image.dtype != np.uint8]
         exposure = auto_exposure(np.nan_to_num(radiance[0])) if radiance else 1.0
         for c in range(columns):
             axis = axes[r][c]
@@ -52,7 +53,9 @@ def image_grid(rows: list[tuple[str, list[Panel]]], error_limit: float = 0.1) ->
                 axis.set_axis_off()
                 continue
             title, image = panels[c]
-            if image.ndim == 3:
+            if image.dtype == np.uint8:
+                axis.imshow(image, interpolation="nearest")
+            elif image.ndim == 3:
                 axis.imshow(tone_mapped(np.nan_to_num(image), exposure), interpolation="nearest")
             else:
                 mappable = axis.imshow(np.ma.masked_invalid(image), cmap=cmap, norm=norm, interpolation="nearest")
