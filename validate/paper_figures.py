@@ -17,10 +17,10 @@ gives the RMSE of Bruneton's model per channel, about (1.4, 2.3, 6.1)·10⁻³ i
   Bruneton's tables in 16-bit floats (the repository's default texture format).
 
 The equivalent here, :func:`hillaire_2020_comparison`, uses the Cases of ``results`` that
-match his: rgb mode, exactly ``earth-bruneton`` with a black ground (:func:`paper_atmosphere`),
-the sun at least :data:`DAYTIME_SUN_DEG` above the horizon, an observer within
-:data:`GROUND_OBSERVER_M` of the ground. Per Case and per channel c, over the sky pixels of the
-metrics (mask ``sky`` of ``validate.masks``: elevation ≥ 0), every pixel weighing the same:
+match his: rgb mode, scalar (not polarised: his path tracer is scalar), exactly ``earth-bruneton``
+with a black ground (:func:`paper_atmosphere`), the sun at least :data:`DAYTIME_SUN_DEG` above the
+horizon, an observer within :data:`GROUND_OBSERVER_M` of the ground. Per Case and per channel c, over
+the sky pixels of the metrics (mask ``sky`` of ``validate.masks``: elevation ≥ 0), every pixel weighing the same:
 
 - RMSE_c = √mean((m_c − r_c)²), absolute, in the mode's units (m the model, r the reference);
 - the reference's own noise, N_c = √mean(s_c²) (s its standard error): the RMSE a perfect model
@@ -85,7 +85,9 @@ def paper_atmosphere() -> Atmosphere:
 
 
 def matches_paper(case: Any) -> bool:
-    """Whether a Case is the paper's setup: rgb, :func:`paper_atmosphere`, daytime, a ground view.
+    """Whether a Case is the paper's setup: rgb, scalar, :func:`paper_atmosphere`, daytime, a ground view.
+
+    Scalar: his path tracer solves the scalar equation, so a polarised reference is not his.
 
     Parameters
     ----------
@@ -97,7 +99,7 @@ def matches_paper(case: Any) -> bool:
     bool
         Whether it matches.
     """
-    return (case.mode == "rgb" and case.atmosphere.to_dict() == paper_atmosphere().to_dict()
+    return (case.mode == "rgb" and not case.polarized and case.atmosphere.to_dict() == paper_atmosphere().to_dict()
             and math.degrees(case.sun_elevation) >= DAYTIME_SUN_DEG
             and case.observer_altitude <= GROUND_OBSERVER_M)
 

@@ -74,6 +74,7 @@ def test_the_mean_runs_over_the_cases_each_model_covers():
     paper_case(mode="spectral"),
     paper_case(5.0),                                                        # not daytime
     paper_case(observer_altitude=10e3),                                     # not a ground view
+    paper_case(polarized=True),                                             # his path tracer is scalar
 ])
 def test_other_setups_do_not_match(case):
     assert not matches_paper(case)
