@@ -36,11 +36,21 @@ Mitsuba dictionary (the same two properties as the medium plugin's)::
      "observer_altitude": 0.0}                        # m
 
 ``mei.p`` is a position in the observer-local frame (``jit_atmosphere``);
-``mei.wavelengths`` (nm) matter in spectral variants. Polarised variants are
-refused (the mixture is not a Mueller matrix). ``ctx`` is ignored, as Mitsuba's
+``mei.wavelengths`` (nm) matter in spectral variants. ``ctx`` is ignored, as Mitsuba's
 ``hg`` ignores it: a Python phase function cannot fill Mitsuba's per-component
 flag list (only ``m_flags`` is bound), so ``component_count()`` is 0 and
 ``ctx.component`` has nothing to select.
+
+Polarised variants (``llvm_ad_spectral_polarized``, for Mitsuba's stock integrators): the value and
+the weight are Mueller matrices, the scalar ones times M̂ = L(α_out)·Ẑ·L(α_in)
+(``polarisation.scattering_matrix``), Ẑ = Σ_c w_c F_c/Σ_c w_c Φ_c the mixture's phase matrix over its
+phase function (the scattering-weighted sum of the constituents' ``PhaseFunction.matrix`` at the
+point). They act as Mitsuba's BSDFs' do once ``to_world_mueller`` has them in world space: from
+the Stokes frame ``mueller.stokes_basis(d_in)`` of the light arriving along d_in = −wo to
+``stokes_basis(d_out)`` of the light scattered along d_out = ``mei.wi`` (toward the camera), so
+L(α_in) turns the incident reference into the scattering plane and L(α_out) the plane into the
+outgoing one (``polarisation.perpendicular`` is ``stokes_basis``). Mitsuba's own ``rayleigh`` is
+unpolarised in every variant, so it offers no convention of its own to follow.
 
 Python subclasses of ``mi.PhaseFunction`` belong to the variant that was current
 when the class was created, so the class is made once per variant
@@ -63,6 +73,7 @@ from skyref.atmosphere.phase import IsotropicPhase, PhaseFunction
 from skyref.atmosphere.spectrum import RGB_WAVELENGTHS
 from skyref.errors import InputError
 from skyref.plugins.jit_atmosphere import TABLE_WAVELENGTHS, JitAtmosphere, atmosphere_property
+from skyref.plugins.polarisation import mitsuba_mueller, perpendicular, scattering_matrix
 
 #: The Mitsuba plugin name.
 PLUGIN = "skyref_atmosphere_phase"
@@ -199,14 +210,12 @@ class MixturePhase:
     """The variant-independent part of the plugin: the weights and the mixture in Dr.Jit."""
 
     def __init__(self, atmosphere: JitAtmosphere):
-        if mi.is_polarized:
-            raise InputError("variant", mi.variant(), "the atmosphere phase function is unpolarised")
         self.atmosphere = atmosphere
         self.indices = scattering_constituents(atmosphere.atmosphere)
         constituents = atmosphere.atmosphere.constituents
         self.names = [constituents[i].name for i in self.indices]
-        phases = [constituents[i].phase for i in self.indices] or [IsotropicPhase()]
-        self.lobes = [jit_lobe(phase) for phase in phases]
+        self.phases = [constituents[i].phase for i in self.indices] or [IsotropicPhase()]
+        self.lobes = [jit_lobe(phase) for phase in self.phases]
 
     def weights(self, mei: mi.MediumInteraction3f) -> list[mi.UnpolarizedSpectrum]:
         """Lobe weights w_c(λ, p) = βsc,c/Σ_k βsc,k at a medium interaction.
@@ -269,13 +278,38 @@ class MixturePhase:
 
     def eval_pdf(self, mei, wo, active=True):
         """(value, pdf) at wo (sr⁻¹, module docstring), 0 where not ``active``."""
-        mu = dr.dot(-mei.wi, wo)
-        value, pdf = self.mixture(self.weights(mei), mu)
-        return dr.select(active, value, 0.0), dr.select(active, pdf, 0.0)
+        weights = self.weights(mei)
+        value, pdf = self.mixture(weights, dr.dot(-mei.wi, wo))
+        return self.spectrum(weights, dr.select(active, value, 0.0), mei.wi, wo), dr.select(active, pdf, 0.0)
 
     def sample(self, mei, sample1, sample2, active=True):
         """(wo, value/pdf, pdf) drawn around the direction of travel −``mei.wi`` (``sample_direction``)."""
-        return self.sample_direction(self.weights(mei), -mei.wi, sample1, sample2, active)
+        weights = self.weights(mei)
+        wo, weight, pdf = self.sample_direction(weights, -mei.wi, sample1, sample2, active)
+        return wo, self.spectrum(weights, weight, mei.wi, wo), pdf
+
+    def spectrum(self, weights, scalar: mi.UnpolarizedSpectrum, wi: mi.Vector3f, wo: mi.Vector3f):
+        """A value or weight of the mixture as the variant's ``mi.Spectrum``.
+
+        Parameters
+        ----------
+        weights : list of mi.UnpolarizedSpectrum
+            Lobe weights w_c (dimensionless).
+        scalar : mi.UnpolarizedSpectrum
+            The unpolarised value (sr⁻¹) or weight (dimensionless).
+        wi, wo : mi.Vector3f
+            ``mei.wi`` (toward the camera) and the direction toward the light (unit vectors).
+
+        Returns
+        -------
+        mi.Spectrum
+            ``scalar`` (unpolarised variants), or ``scalar`` times M̂ = L(α_out)·Ẑ·L(α_in) from
+            Mitsuba's Stokes frame of −wo to that of wi (polarised variants; module docstring).
+        """
+        if not mi.is_polarized:
+            return scalar
+        m = scattering_matrix(-wo, perpendicular(-wo), wi, perpendicular(wi), self.phases, weights)
+        return mitsuba_mueller(tuple(scalar * x for x in m))
 
     def sample_direction(self, weights, forward: mi.Vector3f, sample1: mi.Float, sample2: mi.Point2f,
                          active=True) -> tuple[mi.Vector3f, mi.UnpolarizedSpectrum, mi.Float]:

@@ -1,4 +1,7 @@
-"""Mueller matrices and Stokes vectors in Dr.Jit: the kernels of the fast integrator's polarised estimate.
+"""Mueller matrices and Stokes vectors in Dr.Jit: the kernels of the polarised estimates.
+
+Those of the fast integrator, and of the phase plugin and ``plugins.stokes`` in Mitsuba's polarised
+variants (the last section).
 
 The conventions are those of ``skyref.atmosphere.stokes`` (its module docstring): a Stokes vector
 S = (I, Q, U, V) of light travelling along the unit direction d is referred to a unit reference
@@ -340,9 +343,9 @@ def normalised_phase_matrix(phases, weights, mu: mi.Float) -> Mueller:
     width = max([dr.width(mu)] + [dr.width(w) for w in weights])
     sums = [mi.UnpolarizedSpectrum(x) + dr.zeros(mi.UnpolarizedSpectrum, width) for x in sums]
     zero = dr.zeros(mi.UnpolarizedSpectrum, width)
-    ok = sums[0] > 0
-    inv = dr.select(ok, dr.rcp(dr.select(ok, sums[0], 1.0)), zero)
-    one = dr.select(ok, dr.full(mi.UnpolarizedSpectrum, 1.0, width), zero)
+    ok = sums[0] > 0   # a mask of the spectrum's channels: selecting with it gives a plain array, hence the casts
+    inv = mi.UnpolarizedSpectrum(dr.select(ok, dr.rcp(dr.select(ok, sums[0], 1.0)), zero))
+    one = mi.UnpolarizedSpectrum(dr.select(ok, dr.full(mi.UnpolarizedSpectrum, 1.0, width), zero))
     p12, p22, p33, p34, p44 = (x * inv for x in sums[1:])
     return (one, p12, zero, zero,
             p12, p22, zero, zero,
@@ -406,3 +409,70 @@ def unpolarised_column(d_in, d_out, e_out_target, phases, weights) -> Stokes:
         (I, Q, U, V) per unit intensity, dimensionless (I = 1 where the mixture's Φ > 0).
     """
     return first_column(vertex_matrix(d_in, d_out, e_out_target, phases, weights)[0])
+
+
+# ---------------------------------------------------------------------------
+# Mitsuba's polarised variants
+# ---------------------------------------------------------------------------
+
+def scattering_matrix(d_in, e_in_source, d_out, e_out_target, phases, weights) -> Mueller:
+    """Normalised Mueller matrix L(α_out)·Ẑ·L(α_in) of a scattering vertex between two given references.
+
+    ``scattered_stokes(phase, d_in, e_in_source, d_out, e_out_target, S)/Φ`` of ``atmosphere.stokes``:
+    L(α_in) re-refers the incident Stokes vector from e_in_source to the scattering plane,
+    ``vertex_matrix`` does the rest.
+
+    Parameters
+    ----------
+    d_in, d_out : Dr.Jit 3-vectors
+        Unit directions of travel of the light before and after scattering, of one type.
+    e_in_source : Dr.Jit 3-vector of d_in's type
+        Unit reference vector ⟂ d_in of the incident light.
+    e_out_target : Dr.Jit 3-vector of d_out's type
+        Unit reference vector ⟂ d_out of the scattered light.
+    phases : sequence of PhaseFunction
+        The constituents' phase functions.
+    weights : sequence of mi.UnpolarizedSpectrum
+        Their weights w_c (``normalised_phase_matrix``).
+
+    Returns
+    -------
+    tuple of mi.UnpolarizedSpectrum
+        16 entries, row-major, dimensionless (entry (0, 0) is 1 where the mixture's Φ > 0).
+    """
+    m, e_in = vertex_matrix(d_in, d_out, e_out_target, phases, weights)
+    return product(m, frame_rotation(d_in, e_in_source, e_in))
+
+
+def mitsuba_mueller(m: Mueller) -> mi.Spectrum:
+    """A Mueller matrix as the ``mi.Spectrum`` of Mitsuba's polarised variants.
+
+    Parameters
+    ----------
+    m : tuple of mi.UnpolarizedSpectrum
+        16 entries, row-major.
+
+    Returns
+    -------
+    mi.Spectrum
+        The same matrix (a Mitsuba Mueller matrix of spectra), for a polarised variant only.
+    """
+    return mi.Spectrum(*m)
+
+
+def mitsuba_stokes(m: mi.Spectrum) -> Stokes:
+    """The Stokes vector of a Mitsuba Mueller matrix applied to unit unpolarised light: its first column.
+
+    What a polarised integrator's path matrix makes of an unpolarised emitter's light.
+
+    Parameters
+    ----------
+    m : mi.Spectrum
+        A Mueller matrix of a polarised variant.
+
+    Returns
+    -------
+    tuple of mi.UnpolarizedSpectrum
+        (I, Q, U, V), entries (0, 0) … (3, 0).
+    """
+    return tuple(mi.UnpolarizedSpectrum(m[i][0]) for i in range(4))

@@ -215,13 +215,14 @@ def render_pass(job: PassJob) -> tuple[np.ndarray, np.ndarray | None, dict[str, 
     import mitsuba as mi
 
     from skyref.plugins import use_mode, variant_of
-    from skyref.scenes.sky import integrator_dict, sky_scene
+    from skyref.scenes.sky import integrator_dict, polarized_variant, sky_scene
 
     case = Case.from_dict(job.case)
     key = _scene_key(job)
-    if key not in _SCENES or mi.variant() != variant_of(case.mode, job.device):
+    polarized = polarized_variant(case, job.integrator)
+    if key not in _SCENES or mi.variant() != variant_of(case.mode, job.device, polarized):
         _SCENES.clear()
-        use_mode(case.mode, job.device)
+        use_mode(case.mode, job.device, polarized)
         _SCENES[key] = sky_scene(case, integrator_dict(job.integrator, job.max_depth, job.aovs))
     start = time.perf_counter()
     with single_thread(job.deterministic):
@@ -563,14 +564,14 @@ def render_job(case: Case, job_dir: str | Path, integrator: str = DEFAULT_INTEGR
         If the folder holds another job, or passes of another plan or job.
     """
     from skyref.plugins import use_mode
-    from skyref.scenes.sky import check_integrator, integrator_dict
+    from skyref.scenes.sky import check_integrator, integrator_dict, polarized_variant
 
     integrator_dict(integrator, max_depth, aovs)  # validate before anything is written
     check_integrator(case, integrator)
     planned = _Plan(spp, target_error, pass_spp, {}).plan
     pass_seed(seed, first_pass + (len(planned) - 1 if planned else 0))  # the seed (and a fixed plan's passes) checked
     check_pass_size(case.camera, max(planned) if planned else pass_size(pass_spp))
-    use_mode(case.mode, device)  # a device that is missing here fails before the folder is made
+    use_mode(case.mode, device, polarized_variant(case, integrator))  # a missing device fails before the folder is made
     job_dir = Path(job_dir)
     description = _description(case, integrator, max_depth, seed, aovs, first_pass)
     start = time.perf_counter()

@@ -569,12 +569,12 @@ def render_case(case: Case, spp: int, integrator: str = DEFAULT_INTEGRATOR, max_
         If a setting is invalid (spp, seed, pass size, integrator, camera).
     """
     from skyref.plugins import use_mode
-    from skyref.scenes.sky import integrator_dict, sky_scene
+    from skyref.scenes.sky import integrator_dict, polarized_variant, sky_scene
 
     plan = pass_plan(spp, pass_spp)
     pass_seed(seed, first_pass + len(plan) - 1)  # the seed and the last pass checked before any work
     check_pass_size(case.camera, max(plan))
-    use_mode(case.mode, device)
+    use_mode(case.mode, device, polarized_variant(case, integrator))
     start = time.perf_counter()
     scene = sky_scene(case, integrator_dict(integrator, max_depth, aovs))
     passes = []
@@ -614,9 +614,9 @@ def compile_kernels(case: Case, integrator: str = DEFAULT_INTEGRATOR, max_depth:
     import mitsuba as mi
 
     from skyref.plugins import use_mode
-    from skyref.scenes.sky import integrator_dict, sky_scene
+    from skyref.scenes.sky import integrator_dict, polarized_variant, sky_scene
 
-    use_mode(case.mode)
+    use_mode(case.mode, polarized=polarized_variant(case, integrator))
     with single_thread():
         mi.render(sky_scene(case, integrator_dict(integrator, max_depth, aovs)), spp=pass_size(pass_spp), seed=2 ** 31)
 

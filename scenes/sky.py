@@ -9,7 +9,11 @@ planet centre at (0, 0, −(R_g + h_obs))):
 - the sun: a ``directional`` emitter (a point sun, its disk never seen directly) with
   unit irradiance per channel in ``rgb`` mode and the ASTM G173 extraterrestrial
   spectrum (W m⁻² nm⁻¹) in ``spectral`` mode.
-Call ``skyref.plugins.use_mode(case.mode)`` first.
+Call ``skyref.plugins.use_mode(case.mode, polarized=polarized_variant(case, integrator))`` first: a
+polarised Case rendered by a stock integrator (``STOCK_POLARIZED``) is in Mitsuba's polarised
+variant, the integrator nested in ``skyref_stokes`` (``plugins.stokes``), which refers its Stokes
+output to the meridian as the fast integrator's; the ground's ``diffuse`` BSDF and the
+``directional`` sun are Mitsuba's own, a depolariser and unpolarised there.
 """
 
 from __future__ import annotations
@@ -21,6 +25,7 @@ import numpy as np
 
 from skyref.atmosphere.spectrum import solar_irradiance
 from skyref.errors import InputError
+from skyref.plugins import variant_of
 from skyref.plugins.jit_atmosphere import TABLE_WAVELENGTHS, atmosphere_property
 from skyref.plugins.sensors import sensor_properties
 from skyref.scenes.case import Case
@@ -39,6 +44,9 @@ SAMPLER = "multijitter"
 INTEGRATORS = ("volpathmis", "volpath", "fast", "fast-density")
 #: The fast integrator's names and their distance proposals (``plugins.fast.PROPOSALS``).
 FAST_PROPOSALS = {"fast": "sunlit", "fast-density": "density"}
+#: The stock integrator that renders a polarised Case (spectral mode, Mitsuba's polarised variant,
+#: nested in ``plugins.stokes``): Mitsuba 3.9's volpathmis refuses polarised variants.
+STOCK_POLARIZED = "volpath"
 
 
 def sun_irradiance(case: Case) -> dict[str, Any]:
@@ -185,7 +193,10 @@ def integrator_dict(name: str = "volpathmis", max_depth: int = -1, aovs: bool = 
 
 
 def check_integrator(case: Case, name: str) -> None:
-    """Check that an integrator can render a Case (aerial scenes and polarised Cases need the fast one).
+    """Check that an integrator can render a Case.
+
+    Aerial scenes need the fast integrator; a polarised Case needs ``fast`` or ``STOCK_POLARIZED``
+    in spectral mode (Mitsuba's polarised variant, ``polarized_variant``).
 
     Parameters
     ----------
@@ -197,13 +208,36 @@ def check_integrator(case: Case, name: str) -> None:
     Raises
     ------
     InputError
-        If the Case has an aerial scene or is polarised and the integrator is not the fast one
-        (``fast``; a polarised Case also not ``fast-density``).
+        If the Case has an aerial scene and the integrator is not the fast one, or is polarised
+        and the integrator is neither ``fast`` nor a stock one that Mitsuba runs polarised, or that
+        stock one in rgb mode.
     """
     if case.scene is not None and name not in FAST_PROPOSALS:
         raise InputError("integrator", name, "aerial scenes need the fast integrator")
-    if case.polarized and name != "fast":
-        raise InputError("integrator", name, "a polarised Case needs the fast integrator (fast)")
+    if case.polarized and name not in ("fast", STOCK_POLARIZED):
+        raise InputError("integrator", name, f"a polarised Case needs the fast integrator (fast) or {STOCK_POLARIZED} "
+                                             "in spectral mode (Mitsuba 3.9's volpathmis has no polarised mode)")
+    if polarized_variant(case, name):
+        variant_of(case.mode, polarized=True)  # the rgb mode refused: no rgb polarised variant
+
+
+def polarized_variant(case: Case, name: str) -> bool:
+    """Whether a Case renders in Mitsuba's polarised variant: polarised, with a stock integrator.
+
+    Parameters
+    ----------
+    case : Case
+        The Case.
+    name : str
+        The integrator's name (``INTEGRATORS``).
+
+    Returns
+    -------
+    bool
+        True for a polarised Case and an integrator other than the fast one (which carries its own
+        Mueller products in the ordinary variants).
+    """
+    return case.polarized and name not in FAST_PROPOSALS
 
 
 def sky_scene(case: Case, integrator: dict[str, Any], shapes: dict[str, Any] | None = None) -> mi.Scene:
@@ -241,6 +275,11 @@ def sky_scene(case: Case, integrator: dict[str, Any], shapes: dict[str, Any] | N
         integrator = {**integrator, "atmosphere": atmosphere_property(case.atmosphere),
                       "observer_altitude": case.observer_altitude,
                       "ground_albedo": float(case.atmosphere.ground_albedo), "polarized": case.polarized}
+    if polarized_variant(case, name):
+        if not mi.is_polarized:
+            raise InputError("variant", mi.variant(), "a polarised Case with a stock integrator renders in "
+                                                      "use_mode(mode, polarized=True)")
+        integrator = {"type": "skyref_stokes", "nested": integrator}
     medium = atmosphere_medium(case)
     inside = case.observer_altitude < case.atmosphere.thickness
     r0 = case.atmosphere.ground_radius + case.observer_altitude
