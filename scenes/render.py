@@ -34,6 +34,14 @@ from skyref.scenes.projection import check_camera
 DEFAULT_PASS_SPP = 64
 #: The integrator references are rendered with unless another is asked for (``scenes.sky.INTEGRATORS``).
 DEFAULT_INTEGRATOR = "fast"
+#: The ``stokes`` entry of a polarised reference's header: which channels hold Q, U, V and their frame
+#: (``skyref.atmosphere.stokes``, docs/CONTRACT.md).
+STOKES_HEADER = {"channels": {"S1": "Q", "S2": "U", "S3": "V"},
+                 "frame": "per pixel, the meridian: light travelling toward the camera along d = -v (v the view "
+                          "direction, observer frame, +Z zenith) is referred to e1 = the zenith projected "
+                          "perpendicular to d, normalised ('up' in the image; straight up or down, the perpendicular "
+                          "basis of skyref.atmosphere.stokes), e2 = d x e1; Q = I(e1) - I(e2), U = I((e1+e2)/sqrt2) - "
+                          "I((e1-e2)/sqrt2), V with Mitsuba's sign"}
 #: The fewest passes of a render: the standard error is estimated from the spread of the pass
 #: means, which needs at least 2; 4 gives it 3 degrees of freedom.
 MIN_PASSES = 4
@@ -625,7 +633,8 @@ def write_rendered(path, case: Case, rendered: Rendered) -> None:
     """Write a rendered Case as a reference EXR (docs/CONTRACT.md).
 
     Channels R, G, B, stderr.*, X, Y, Z in spectral mode, each AOV as ``NAME.R/G/B`` (``depth.Z``)
-    with ``stderr.NAME.*``, and the ``skyref`` header with the Case and the render record.
+    with ``stderr.NAME.*``, and the ``skyref`` header with the Case and the render record (and, for a
+    polarised Case, ``STOKES_HEADER`` as ``stokes``).
 
     Parameters
     ----------
@@ -644,8 +653,8 @@ def write_rendered(path, case: Case, rendered: Rendered) -> None:
         for k, c in enumerate(components):
             extra[f"{name}.{c}"] = mean[..., k]
             extra[f"stderr.{name}.{c}"] = stderr[..., k]
-    write_reference(path, rendered.radiance, rendered.stderr, {"case": case.to_dict(), "render": rendered.record},
-                    extra)
+    header = {"case": case.to_dict(), "render": rendered.record} | ({"stokes": STOKES_HEADER} if case.polarized else {})
+    write_reference(path, rendered.radiance, rendered.stderr, header, extra)
 
 
 def combined(first: Rendered, second: Rendered) -> Rendered:

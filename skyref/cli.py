@@ -517,7 +517,8 @@ def _add_render_options(command: argparse.ArgumentParser) -> None:
                               "(fast-density), or Mitsuba's stock volpathmis or volpath (cross-checks)")
     command.add_argument("--polarized", action="store_true",
                          help="solve for polarised light: R, G, B its intensity, S1/S2/S3 (Q, U, V) channels with "
-                              "their stderr, referred to each pixel's meridian (docs/CONTRACT.md); the fast integrator")
+                              "their stderr, referred to each pixel's meridian (docs/CONTRACT.md); the fast "
+                              "integrator, or volpath with --mode spectral")
     command.add_argument("--aovs", action="store_true",
                          help="with --integrator fast: also write order1/2/3, transmittance, surface, inscatter "
                               "and depth channels")

@@ -102,6 +102,8 @@ def test_render_sky_polarized_writes_the_stokes_channels(tmp_path, capsys):
     assert main(RENDER + ["--polarized", "--output", str(output)]) == 0
     p = read_reference(output)
     assert p.case["polarized"] is True
+    assert p.metadata["stokes"]["channels"] == {"S1": "Q", "S2": "U", "S3": "V"}
+    assert "e1 = the zenith projected" in p.metadata["stokes"]["frame"]
     assert {f"{s}.{c}" for s in ("S1", "S2", "S3") for c in "RGB"} <= set(p.channels)
     assert {f"stderr.{s}.{c}" for s in ("S1", "S2", "S3") for c in "RGB"} <= set(p.channels)
     sky = p.radiance[:4]

@@ -6,6 +6,7 @@ import dataclasses
 import math
 
 import numpy as np
+import pytest
 
 from skyref.atmosphere.presets import load_atmosphere
 from skyref.scenes.case import Case, sun_direction
@@ -52,19 +53,21 @@ def test_the_scalar_render_is_unchanged_by_the_option():
     np.testing.assert_allclose(polarised.radiance, scalar.radiance, rtol=1e-6)
 
 
-def test_a_depolarising_layer_agrees_with_the_vector_solver():
+@pytest.mark.parametrize("depolarisation", [0.03, 0.1])
+def test_a_depolarising_layer_agrees_with_the_vector_solver(depolarisation):
     """The IPRT case A1 set-up (Emde et al. 2015, JQSRT 164, 8: one Rayleigh layer, τ = 0.5, black surface)
-    with depolarisation 0.1 and the sun 30° from the zenith: sky views at the bottom and views down at the top,
-    rendered in the plane-parallel limit, against ``validate.plane_parallel_vector`` — I within 0.5 % + 3σ,
-    Q/I and U/I within 0.005 + 3σ, the ``coulson-vector`` check's tolerances."""
+    with depolarisation 0.03 and 0.1 (0 is the Coulson layer) and the sun 30° from the zenith: sky views at the
+    bottom and views down at the top, rendered in the plane-parallel limit, against
+    ``validate.plane_parallel_vector`` — I within 0.5 % + 3σ, Q/I and U/I within 0.005 + 3σ, the
+    ``coulson-vector`` check's tolerances."""
     from skyref.atmosphere.phase import RayleighPhase
     from skyref.validate.checks.coulson import in_solver_frame, score, slab_atmosphere
     from skyref.validate.checks.plane_parallel import TOP_OBSERVER
     from skyref.validate.plane_parallel_vector import Layer, Slab, solve
 
-    slab = slab_atmosphere(0.0, tau=0.5, depolarisation=0.1)
-    solution = solve(Slab((Layer(0.5, 1.0, RayleighPhase(0.1)),), 0.0), math.cos(math.radians(30)), streams=16,
-                     azimuths=16)
+    slab = slab_atmosphere(0.0, tau=0.5, depolarisation=depolarisation)
+    solution = solve(Slab((Layer(0.5, 1.0, RayleighPhase(depolarisation)),), 0.0), math.cos(math.radians(30)),
+                     streams=16, azimuths=16)
     for altitude, views, expected in (
             (0.0, [(60, 40), (30, 110), (80, 200)], solution.sky_stokes),
             (TOP_OBSERVER, [(-60, 40), (-30, 110), (-75, 200)], solution.reflected_stokes)):

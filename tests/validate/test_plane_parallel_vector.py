@@ -10,7 +10,7 @@ from skyref.atmosphere.phase import HenyeyGreenstein, RayleighPhase
 from skyref.atmosphere.stokes import scattered_stokes
 from skyref.errors import InputError
 from skyref.validate import plane_parallel
-from skyref.validate.coulson_tables import MU_SUN, TABLES, TAU, reflected_stokes
+from skyref.validate.coulson_tables import MU_SUN, TABLES, TAU, reflected_stokes, transmitted_stokes
 from skyref.validate.plane_parallel_vector import Layer, Slab, meridian_matrix, solve
 
 RAYLEIGH, AIR, HAZE = RayleighPhase(0.0), RayleighPhase(0.03), HenyeyGreenstein(0.7)
@@ -54,6 +54,10 @@ def test_coulson_tables_are_reproduced(coulson):
     stokes = solution.reflected_stokes(mu, azimuth)
     assert np.all(np.abs(stokes[:, :3] - published) <= 1e-5 * published[:, :1])
     assert np.all(stokes[:, 3] == 0)
+    if albedo == 0.0:   # and the diffuse light at the black ground (Natraj, Li & Yung's Tables 2, 4, 6)
+        mu, azimuth, published = transmitted_stokes()
+        stokes = solution.sky_stokes(mu, azimuth)
+        assert np.all(np.abs(stokes[:, :3] - published) <= 1e-5 * published[:, :1]), stokes[:, :3] - published
 
 
 def test_principal_plane_has_no_u_or_v():

@@ -1,13 +1,14 @@
 """Check: the polarised fast integrator against the corrected Coulson, Dave & Sekera tables.
 
-The published Stokes vectors reflected at the top of a Rayleigh layer (``validate.coulson_tables``:
-τ = 0.5, no depolarisation, μ0 = 0.2, ground albedo 0 and 0.8; Natraj, Li & Yung 2009) against a
-polarised render of the same layer in the plane-parallel limit: the grey slab of the plane-parallel
-check (``validate.checks.plane_parallel``: ``THICKNESS`` on a planet of radius ``PLANET_RADIUS`` =
-1e9 m), views down from ``TOP_OBSERVER``, the views that do not graze it (μ ≥ ``MIN_MU``). The
-rendered (Q, U), referred to each pixel's meridian ("up"), are turned into the tables' meridian
-reference (``validate.plane_parallel_vector.observer_reference``: the nadir side, ∂d/∂θ), a turn of
-0 or 180° except straight down, where the tables' meridian is the plane of their azimuth.
+The published Stokes vectors of a Rayleigh layer (``validate.coulson_tables``: τ = 0.5, no
+depolarisation, μ0 = 0.2; Natraj, Li & Yung 2009) — reflected at the top over grounds of albedo 0 and
+0.8, and reaching the black ground — against a polarised render of the same layer in the
+plane-parallel limit: the grey slab of the plane-parallel check (``validate.checks.plane_parallel``:
+``THICKNESS`` on a planet of radius ``PLANET_RADIUS`` = 1e9 m), views down from ``TOP_OBSERVER`` and
+up from the ground, those that do not graze it (μ ≥ ``MIN_MU``). The rendered (Q, U), referred to
+each pixel's meridian ("up"), are turned into the tables' meridian reference
+(``validate.plane_parallel_vector.observer_reference``: the nadir side, ∂d/∂θ), a turn of 0 or 180°
+except straight up or down, where the tables' meridian is the plane of their azimuth.
 
 Each value must agree within 0.5 % + 3σ in I and 0.005 + 3σ in Q/I and U/I. The figure is the
 largest of |ΔI|/(0.005·I + 3σ_I) and |Δ(Q/I)|/(0.005 + 3σ_Q/I), |Δ(U/I)|/(0.005 + 3σ_U/I) over
@@ -28,7 +29,7 @@ from skyref.atmosphere.stokes import basis_angle, meridian_basis, rotation_matri
 from skyref.scenes.case import Case
 from skyref.validate.checks.plane_parallel import PLANET_RADIUS, THICKNESS, TOP_OBSERVER, directions
 from skyref.validate.checks.result import STANDARD_ERRORS, CheckResult
-from skyref.validate.coulson_tables import MU_SUN, TABLES, TAU, reflected_stokes
+from skyref.validate.coulson_tables import MU_SUN, TAU, reflected_stokes, transmitted_stokes
 from skyref.validate.plane_parallel_vector import observer_reference
 
 NAME = "coulson-vector"
@@ -39,6 +40,8 @@ INTENSITY_TOLERANCE = 0.005
 RATIO_TOLERANCE = 0.005
 #: Samples per view by variant.
 SPP = {"quick": 2 ** 15, "full": 2 ** 18}
+#: The published sets compared: name → (ground albedo, "top" (reflected) or "bottom" (at the ground)).
+SETS = {"ground 0, top": (0.0, "top"), "ground 0, bottom": (0.0, "bottom"), "ground 0.8, top": (0.8, "top")}
 
 
 def slab_atmosphere(albedo: float, tau: float = TAU, depolarisation: float = 0.0) -> Atmosphere:
@@ -64,13 +67,15 @@ def slab_atmosphere(albedo: float, tau: float = TAU, depolarisation: float = 0.0
     return Atmosphere("coulson", PLANET_RADIUS, PLANET_RADIUS + THICKNESS, albedo, (constituent,))
 
 
-def rendered_stokes(albedo: float, spp: int, seed: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """The published and the rendered reflected Stokes vectors of one albedo, in the tables' frame.
+def rendered_stokes(albedo: float, level: str, spp: int, seed: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The published and the rendered Stokes vectors of one set (``SETS``), in the tables' frame.
 
     Parameters
     ----------
     albedo : float
-        Ground albedo (a key of ``TABLES``).
+        Ground albedo: 0 or 0.8 at the "top", 0 at the "bottom".
+    level : str
+        "top" (views down from ``TOP_OBSERVER``) or "bottom" (views up from the ground).
     spp : int
         Samples per view, rendered in 16 passes.
     seed : int
@@ -84,12 +89,13 @@ def rendered_stokes(albedo: float, spp: int, seed: int) -> tuple[np.ndarray, np.
     """
     from skyref.scenes.render import render_case
 
-    mu, azimuth, published = reflected_stokes(albedo)
+    mu, azimuth, published = reflected_stokes(albedo) if level == "top" else transmitted_stokes()
     keep = mu >= MIN_MU
     mu, azimuth, published = mu[keep], azimuth[keep], published[keep]
-    views = [(-math.degrees(math.asin(m)), math.degrees(a)) for m, a in zip(mu, azimuth)]
+    sign, altitude = (-1.0, TOP_OBSERVER) if level == "top" else (1.0, 0.0)
+    views = [(sign * math.degrees(math.asin(m)), math.degrees(a)) for m, a in zip(mu, azimuth)]
     camera = {"projection": "directions", "width": len(views), "height": 1, "directions": directions(views)}
-    case = Case(slab_atmosphere(albedo), math.asin(MU_SUN), observer_altitude=TOP_OBSERVER, camera=camera,
+    case = Case(slab_atmosphere(albedo), math.asin(MU_SUN), observer_altitude=altitude, camera=camera,
                 polarized=True)
     result = render_case(case, spp, pass_spp=spp // 16, seed=seed)
     stokes = np.stack([result.radiance[0, :, 1]] + [result.aovs[n][0][0, :, 1] for n in ("S1", "S2")], axis=-1)
@@ -158,15 +164,15 @@ def check(variant: str) -> CheckResult:
     Returns
     -------
     CheckResult
-        The largest score over both albedos against 1.
+        The largest score over the sets (``SETS``) against 1.
     """
     details = {}
-    for seed, albedo in enumerate(sorted(TABLES), start=1):
-        published, stokes, stderr = rendered_stokes(albedo, SPP[variant], seed)
-        details[f"ground {albedo:g}"] = {"score": score(published, stokes, stderr), "published": published.tolist(),
-                                         "rendered": stokes.tolist(), "stderr": stderr.tolist()}
+    for seed, (name, (albedo, level)) in enumerate(SETS.items(), start=1):
+        published, stokes, stderr = rendered_stokes(albedo, level, SPP[variant], seed)
+        details[name] = {"score": score(published, stokes, stderr), "published": published.tolist(),
+                         "rendered": stokes.tolist(), "stderr": stderr.tolist()}
     return CheckResult(NAME, "polarised fast integrator (R = 1e9 m slab) vs the corrected Coulson, Dave & Sekera "
-                             "tables (Natraj, Li & Yung 2009): I, Q, U reflected at the top of a τ = 0.5 Rayleigh "
-                             "layer, μ0 = 0.2, ground albedo 0 and 0.8",
+                             "tables (Natraj, Li & Yung 2009): I, Q, U of a τ = 0.5 Rayleigh layer, μ0 = 0.2, "
+                             "reflected at the top over grounds of albedo 0 and 0.8 and at the black ground",
                        "max of |ΔI|/(0.5 % + 3σ), |Δ(Q/I)|, |Δ(U/I)|/(0.005 + 3σ)",
                        max(d["score"] for d in details.values()), 1.0, details=details)
