@@ -53,11 +53,11 @@ def test_the_scalar_render_is_unchanged_by_the_option():
     np.testing.assert_allclose(polarised.radiance, scalar.radiance, rtol=1e-6)
 
 
-@pytest.mark.parametrize("depolarisation", [0.03, 0.1])
-def test_a_depolarising_layer_agrees_with_the_vector_solver(depolarisation):
-    """The IPRT case A1 set-up (Emde et al. 2015, JQSRT 164, 8: one Rayleigh layer, τ = 0.5, black surface)
-    with depolarisation 0.03 and 0.1 (0 is the Coulson layer) and the sun 30° from the zenith: sky views at the
-    bottom and views down at the top, rendered in the plane-parallel limit, against
+@pytest.mark.parametrize("sun_zenith, depolarisation", [(0.0, 0.0), (30.0, 0.03), (30.0, 0.1)])
+def test_a_depolarising_layer_agrees_with_the_vector_solver(sun_zenith, depolarisation):
+    """The IPRT case A1 set-ups (Emde et al. 2015, JQSRT 164, 8: one Rayleigh layer, τ = 0.5, black surface;
+    the sun overhead without depolarisation, 30° from the zenith with depolarisation 0.03 and 0.1; azimuths from
+    the sun's): sky views at the bottom and views down at the top, rendered in the plane-parallel limit, against
     ``validate.plane_parallel_vector`` — I within 0.5 % + 3σ, Q/I and U/I within 0.005 + 3σ, the
     ``coulson-vector`` check's tolerances."""
     from skyref.atmosphere.phase import RayleighPhase
@@ -66,12 +66,12 @@ def test_a_depolarising_layer_agrees_with_the_vector_solver(depolarisation):
     from skyref.validate.plane_parallel_vector import Layer, Slab, solve
 
     slab = slab_atmosphere(0.0, tau=0.5, depolarisation=depolarisation)
-    solution = solve(Slab((Layer(0.5, 1.0, RayleighPhase(depolarisation)),), 0.0), math.cos(math.radians(30)),
-                     streams=16, azimuths=16)
+    solution = solve(Slab((Layer(0.5, 1.0, RayleighPhase(depolarisation)),), 0.0),
+                     math.cos(math.radians(sun_zenith)), streams=16, azimuths=16)
     for altitude, views, expected in (
             (0.0, [(60, 40), (30, 110), (80, 200)], solution.sky_stokes),
             (TOP_OBSERVER, [(-60, 40), (-30, 110), (-75, 200)], solution.reflected_stokes)):
-        case = directions_case(slab, views, 60.0, altitude=altitude)
+        case = directions_case(slab, views, 90.0 - sun_zenith, altitude=altitude)
         rendered = render_case(case, 2 ** 15, pass_spp=2 ** 11, seed=21)
         stokes, stderr = (x[:, 1] for x in stokes_of(rendered))
         mu = np.sin(np.radians(np.abs([e for e, _ in views])))
