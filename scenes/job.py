@@ -226,7 +226,7 @@ def render_pass(job: PassJob) -> tuple[np.ndarray, np.ndarray | None, dict[str, 
         _SCENES[key] = sky_scene(case, integrator_dict(job.integrator, job.max_depth, job.aovs))
     start = time.perf_counter()
     with single_thread(job.deterministic):
-        radiance, xyz, aovs = pass_image(_SCENES[key], job.spp, job.mitsuba_seed, case.mode)
+        radiance, xyz, aovs = pass_image(_SCENES[key], job.spp, job.mitsuba_seed, case)
     return radiance, xyz, aovs, time.perf_counter() - start
 
 

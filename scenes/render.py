@@ -27,7 +27,7 @@ from skyref.atmosphere.spectrum import (SPECTRAL_WAVELENGTHS, cie_xyz, cie_y_nor
                                         xyz_to_rec709)
 from skyref.errors import InputError, finite_text, positive
 from skyref.scenes.case import Case
-from skyref.scenes.projection import check_camera
+from skyref.scenes.projection import check_camera, pixel_directions
 
 #: Samples per pixel of a pass unless another size is asked for: a pass's memory grows with
 #: pixels × pass spp (``BYTES_PER_LANE``), and smaller passes give more of them for the standard error.
@@ -502,30 +502,52 @@ def sun_rec709() -> np.ndarray:
     return xyz_to_rec709(cie_xyz(solar_irradiance(SPECTRAL_WAVELENGTHS), SPECTRAL_WAVELENGTHS))
 
 
-def pass_image(scene, spp: int, seed: int, mode: str) -> tuple[np.ndarray, np.ndarray | None, dict]:
+def off_sky_cleared(aovs: dict[str, np.ndarray], sky: np.ndarray) -> dict[str, np.ndarray]:
+    """AOVs cleared off the camera's sky mask, as R, G, B are there: 0, and ``depth`` +inf (no surface).
+
+    The sensors give the pixels off the mask rays of weight zero (``plugins.sensors``), and Mitsuba
+    weighs only the radiance by a ray's weight, not an integrator's AOVs.
+
+    Parameters
+    ----------
+    aovs : dict of str to numpy.ndarray
+        Name → layer, shape (H, W, C) (``aov_layers``).
+    sky : numpy.ndarray
+        (H, W) bool, the rendered pixels (``scenes.projection.pixel_directions``' mask).
+
+    Returns
+    -------
+    dict of str to numpy.ndarray
+        The same layers, cleared off ``sky``.
+    """
+    return {name: np.where(sky[..., None], layer, np.inf if name == "depth" else 0.0) for name, layer in aovs.items()}
+
+
+def pass_image(scene, spp: int, seed: int, case: Case) -> tuple[np.ndarray, np.ndarray | None, dict]:
     """Render one pass of a loaded scene.
 
     Parameters
     ----------
     scene : mitsuba.Scene
-        The scene (``scenes.sky.sky_scene``).
+        The scene of ``case`` (``scenes.sky.sky_scene``).
     spp : int
         Samples per pixel.
     seed : int
         The Mitsuba seed (``pass_seed``).
-    mode : str
-        "rgb" or "spectral".
+    case : Case
+        The Case: its mode ("rgb" or "spectral") and camera.
 
     Returns
     -------
     tuple
         (radiance in the mode's units, shape (H, W, 3); absolute XYZ (H, W, 3) or None in rgb
-        mode; AOVs by name, ``aov_layers``).
+        mode; AOVs by name, ``aov_layers``, cleared off the camera's sky mask, ``off_sky_cleared``).
     """
     import mitsuba as mi
 
+    mode = case.mode
     image = np.array(mi.render(scene, spp=spp, seed=seed), dtype=np.float64)
-    aovs = aov_layers(image, mode, scene.integrator().aov_names())
+    aovs = off_sky_cleared(aov_layers(image, mode, scene.integrator().aov_names()), pixel_directions(case.camera)[1])
     if mode == "rgb":
         return image[..., :3], None, aovs
     xyz = image[..., :3] * cie_y_normalisation()
@@ -588,7 +610,7 @@ def render_case(case: Case, spp: int, integrator: str = DEFAULT_INTEGRATOR, max_
     passes = []
     with single_thread(deterministic):
         for i, n in enumerate(plan):
-            passes.append(pass_image(scene, n, pass_seed(seed, first_pass + i), case.mode))
+            passes.append(pass_image(scene, n, pass_seed(seed, first_pass + i), case))
             if progress:
                 progress(i + 1, len(plan))
     mean, stderr, xyz = merge_passes(plan, [p[0] for p in passes],

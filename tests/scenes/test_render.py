@@ -82,3 +82,25 @@ def test_the_largest_seed_renders():
                                                                                "height": 2})
     rendered = render_case(case, 4, seed=SEED_LIMIT - 1, max_depth=2)
     assert rendered.radiance.shape == (2, 4, 3) and rendered.record["seed"] == SEED_LIMIT - 1
+
+
+def test_aovs_are_cleared_off_the_fisheye_circle_as_the_radiance_is():
+    """Pixels off the sky mask get rays of weight zero, which Mitsuba applies to R, G, B only: every AOV (the
+    Stokes components of a polarised render included) is 0 there and depth +inf; on the mask the orders still
+    add up to R, G, B."""
+    import numpy as np
+
+    from skyref.scenes.projection import pixel_directions
+
+    camera = {"projection": "fisheye", "width": 8, "height": 8}
+    case = Case(load_atmosphere("earth-bruneton"), math.radians(20.0), camera=camera, polarized=True)
+    rendered = render_case(case, 16, seed=1, aovs=True)
+    sky = pixel_directions(camera)[1]
+    assert not sky.all() and sky.any()
+    assert np.all(rendered.radiance[~sky] == 0)
+    for name, (mean, stderr) in rendered.aovs.items():
+        off = np.inf if name == "depth" else 0.0   # depth: +inf and its stderr +inf, as in the sky's pixels
+        assert np.all(mean[~sky] == off) and np.all(stderr[~sky] == off), name
+    orders = sum(rendered.aovs[f"order{k}"][0] for k in (1, 2, 3))
+    np.testing.assert_allclose(orders[sky], rendered.radiance[sky], rtol=1e-5, atol=1e-9)
+    assert np.any(rendered.aovs["S1"][0][sky] != 0)
