@@ -256,9 +256,33 @@ def pass_path(job_dir: Path, index: int) -> Path:
     return Path(job_dir) / f"pass_{index:05d}.npz"
 
 
+def non_finite(radiance: np.ndarray, aovs: dict[str, np.ndarray]) -> str | None:
+    """Where a pass holds a value that is not finite (``depth``'s +inf, no surface, allowed), or None.
+
+    Parameters
+    ----------
+    radiance : numpy.ndarray
+        The pass's radiance, shape (H, W, 3).
+    aovs : dict of str to numpy.ndarray
+        Its AOVs by name, shape (H, W, C).
+
+    Returns
+    -------
+    str or None
+        E.g. "a NaN in radiance at pixel (6, 16)" (row, column).
+    """
+    for name, layer in {"radiance": radiance, **aovs}.items():
+        bad = np.isnan(layer) if name == "depth" else ~np.isfinite(layer)
+        if bad.any():
+            row, column = np.argwhere(bad.any(axis=-1))[0]
+            value = float(layer[row, column][bad[row, column]][0])
+            return f"{'a NaN' if math.isnan(value) else f'an {value:+}'} in {name} at pixel ({row}, {column})"
+    return None
+
+
 def save_pass(job_dir: Path, job: PassJob, radiance: np.ndarray, xyz: np.ndarray | None,
               aovs: dict[str, np.ndarray], seconds: float) -> Pass:
-    """Save a finished pass in the job folder, atomically.
+    """Save a finished pass in the job folder, atomically; a pass with a non-finite value is not saved.
 
     Parameters
     ----------
@@ -279,7 +303,17 @@ def save_pass(job_dir: Path, job: PassJob, radiance: np.ndarray, xyz: np.ndarray
     -------
     Pass
         The pass, float64.
+
+    Raises
+    ------
+    RuntimeError
+        If the pass holds a value that is not finite (``non_finite``): a renderer's bug, reported with the
+        pass and its seed rather than kept, so the folder stays usable.
     """
+    found = non_finite(radiance, aovs)
+    if found:
+        raise RuntimeError(f"pass {job.index} (Mitsuba seed {job.mitsuba_seed}) rendered {found}, not saved: a "
+                           f"renderer bug; please report it with {Path(job_dir) / 'job.json'}")
     arrays = {"radiance": np.asarray(radiance, dtype=np.float64), "spp": job.spp, "index": job.index,
               "seed": job.mitsuba_seed, "seconds": seconds}
     if xyz is not None:
@@ -330,7 +364,7 @@ def load_passes(job_dir: Path, seed: int, first_pass: int = 0) -> dict[int, Pass
     Raises
     ------
     JobConflict
-        For a pass file of another job or pass.
+        For a pass file of another job or pass, or one holding a value that is not finite (``non_finite``).
     """
     passes = {}
     for path in Path(job_dir).iterdir():
@@ -347,6 +381,10 @@ def load_passes(job_dir: Path, seed: int, first_pass: int = 0) -> dict[int, Pass
                                   f"of this job: delete it (that pass is rendered again) or use another job folder "
                                   "(--job)")
             aovs = {key[len(_AOV_PREFIX):]: data[key] for key in data.files if key.startswith(_AOV_PREFIX)}
+            found = non_finite(data["radiance"], aovs)
+            if found:
+                raise JobConflict("pass file", str(path), f"holds {found} (written by an earlier version): delete it "
+                                  "(that pass is rendered again)")
             passes[index] = Pass(data["radiance"], data["xyz"] if "xyz" in data else None, int(data["spp"]),
                                  index, float(data["seconds"]), aovs)
     return passes

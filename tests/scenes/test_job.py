@@ -19,7 +19,7 @@ from skyref.errors import InputError
 from skyref.scenes.case import Case, sun_direction
 import skyref.scenes.job as job_module
 from skyref.scenes.job import (MIN_PASSES, JobConflict, JobProgress, PassJob, finished_passes, load_passes,
-                               merge_passes, pass_path, relative_error_p95, render_job, render_pass)
+                               merge_passes, pass_path, relative_error_p95, render_job, render_pass, save_pass)
 from skyref.scenes.render import render_case
 
 EARTH = load_atmosphere("earth-bruneton")
@@ -301,3 +301,23 @@ def test_dask_cluster_equals_local(tmp_path):
     assert_same(fixed, local_fixed)
     assert_same(target, local_target)
     assert len(reports) == 8
+
+
+def test_a_non_finite_pass_is_not_saved_and_one_on_disk_is_named_with_its_remedy(tmp_path):
+    """A NaN pass is a renderer's bug: it is reported with its seed and not saved, so the folder stays usable;
+    a pass file holding one (an earlier version's) is exit 2 naming the file and saying to delete it."""
+    job = PassJob(CASE.to_dict(), "fast", -1, 0, 2, 8)
+    radiance = np.ones((1, 4, 3))
+    radiance[0, 3, 1] = np.nan
+    with pytest.raises(RuntimeError, match=r"pass 2 \(Mitsuba seed 2\) rendered a NaN in radiance at pixel \(0, 3\)"):
+        save_pass(tmp_path, job, radiance, None, {}, 1.0)
+    assert finished_passes(tmp_path) == []
+    depth = np.full((1, 4, 1), np.inf)          # +inf depth (no surface) is finite enough
+    save_pass(tmp_path, job, np.ones((1, 4, 3)), None, {"depth": depth}, 1.0)
+    assert finished_passes(tmp_path) == [2]
+    with np.load(tmp_path / "pass_00002.npz") as data:
+        arrays = dict(data)
+    arrays["aov_depth"] = np.full((1, 4, 1), np.nan)
+    np.savez(tmp_path / "pass_00002.npz", **arrays)
+    with pytest.raises(JobConflict, match="pass_00002.npz.*holds a NaN in depth at pixel .0, 0.*delete it"):
+        load_passes(tmp_path, 0)
