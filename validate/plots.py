@@ -157,7 +157,7 @@ def thumbnail(image: np.ndarray, exposure: float) -> bytes:
     return png_bytes(tone_mapped(finite_image(image), exposure))
 
 
-def _stokes_image(reference, component: str) -> np.ndarray | None:
+def stokes_image(reference, component: str) -> np.ndarray | None:
     """A reference's Stokes component ``component`` (``S1``: Q, ``S2``: U) as an (H, W, 3) image, or None.
 
     Parameters
@@ -197,7 +197,7 @@ def polarisation_images(result) -> tuple[bytes, bytes, float] | None:
         (degree PNG, angle PNG, the largest degree on the scored pixels, dimensionless; NaN if none), or
         None if the reference has no ``S1``/``S2`` channels.
     """
-    q, u = _stokes_image(result.reference, "S1"), _stokes_image(result.reference, "S2")
+    q, u = stokes_image(result.reference, "S1"), stokes_image(result.reference, "S2")
     if q is None or u is None:
         return None
     radiance = finite_image(result.reference.radiance)

@@ -90,21 +90,26 @@ def sky_class_case(name: str, sun: float, width: int) -> Case:
                                observer_altitude=altitude)
 
 
-def stokes_qu(reference: Reference) -> tuple[np.ndarray, np.ndarray]:
-    """Stokes Q and U of a polarised reference per channel (its ``S1.*``, ``S2.*`` channels).
+def error_and_degree(scalar: Reference, vector: Reference, case: Case) -> tuple[np.ndarray, np.ndarray]:
+    """The scalar render's signed relative luminance error against the polarised one, and the polarised DoLP.
 
     Parameters
     ----------
-    reference : Reference
-        A polarised reference (docs/CONTRACT.md).
+    scalar, vector : Reference
+        The scalar and the polarised reference of the same Case and seed.
+    case : Case
+        The (scalar) Case.
 
     Returns
     -------
     tuple of numpy.ndarray
-        (Q, U), each (H, W, 3) float64, the mode's units.
+        (ΔY/Y, ``plots.signed_relative_error``; the degree of linear polarisation,
+        ``scenes.preview.linear_polarisation``), each (H, W), dimensionless, NaN off the sky pixels.
     """
-    return tuple(np.stack([reference.channels[f"{name}.{c}"] for c in "RGB"], axis=-1).astype(np.float64)
-                 for name in ("S1", "S2"))
+    valid = scored_pixels(case.camera)[1]
+    q, u = (plots.stokes_image(vector, name) for name in ("S1", "S2"))
+    degree = np.where(valid, linear_polarisation(vector.radiance, q, u)[0], np.nan)
+    return plots.signed_relative_error(scalar.radiance, vector.radiance, valid), degree
 
 
 def angles_from_sun(case: Case) -> np.ndarray:
@@ -175,8 +180,8 @@ def comparison(scalar: Reference, vector: Reference, case: Case) -> dict[str, An
     means = [sky.region_mean(r.radiance, weights, mask) for r in (scalar, vector)]
     sigmas = [sky.region_stderr(r.stderr, weights, mask) for r in (scalar, vector)]
     ratio = means[0] / means[1]
-    error = np.abs(plots.signed_relative_error(scalar.radiance, vector.radiance, valid))
-    degree = np.where(valid, linear_polarisation(vector.radiance, *stokes_qu(vector))[0], np.nan)
+    error, degree = error_and_degree(scalar, vector, case)
+    error = np.abs(error)
     angles = angles_from_sun(case)
     worst, polarised = np.nanargmax(error), np.nanargmax(degree)
     return {**quoted(metrics, METRICS), "channel_err": (ratio - 1.0).tolist(),
@@ -217,13 +222,11 @@ def compared_class(cache: ReferenceCache, name: str, sun: float, width: int, spp
     polarised = dataclasses.replace(case, polarized=True)
     scalar = sky.reference(cache, case, spp, f"{name} sun {sun:+g} scalar", progress)
     vector = sky.reference(cache, polarised, spp, f"{name} sun {sun:+g} polarised", progress)
-    valid = scored_pixels(case.camera)[1]
-    error = plots.signed_relative_error(scalar.radiance, vector.radiance, valid)
-    q, u = stokes_qu(vector)
-    degree = np.where(valid, linear_polarisation(vector.radiance, q, u)[0], np.nan)
+    error, degree = error_and_degree(scalar, vector, case)
     scores = {kind: model_scores(case_result(f"{name}_sun{sun:+g}_{kind}", c, r, models), METRICS)
               for kind, c, r in (("scalar", case, scalar), ("vector", polarised, vector))}
     half = width // 4
+    q, u = (plots.stokes_image(vector, name) for name in ("S1", "S2"))
     panels = [("polarised I", vector.radiance[:half].astype(np.float64)),
               ("DoLP (brightness), AoLP (hue)", polarisation_image(vector.radiance, q, u)[:half]),
               ("scalar − vector", error[:half])]

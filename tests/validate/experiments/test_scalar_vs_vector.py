@@ -7,7 +7,6 @@ import dataclasses
 import numpy as np
 import pytest
 
-from skyref.scenes.preview import linear_polarisation
 from skyref.validate.experiments import scalar_vs_vector as experiment
 from skyref.validate.experiments import sky
 from skyref.validate.plots import signed_relative_error
@@ -38,8 +37,7 @@ def test_the_scalar_sky_errs_where_polarisation_says(clear):
     near_90 = error[(centres > 70) & (centres < 110)]
     assert np.all(near_90 > 0.01) and np.all(near_90 < 0.06), near_90       # +2.5 % in the quick variant
     assert np.nanmean(error[centres < 40]) < -0.005, error
-    q, u = experiment.stokes_qu(vector)
-    degree = experiment.binned(linear_polarisation(vector.radiance, q, u)[0], case)
+    degree = experiment.binned(experiment.error_and_degree(scalar, vector, case)[1], case)
     assert 70 < centres[np.nanargmax(degree)] < 110 and np.nanmax(degree) > 0.6, degree
     assert found["dolp_max"] > 0.6 and 60 < found["dolp_max_angle_deg"] < 120
 
