@@ -26,8 +26,7 @@ from skyref.atmosphere.coefficients import ConstantCoefficient
 from skyref.atmosphere.density import ConstantDensity
 from skyref.atmosphere.phase import RayleighPhase
 from skyref.atmosphere.stokes import basis_angle, meridian_basis, rotation_matrix
-from skyref.scenes.case import Case
-from skyref.validate.checks.plane_parallel import PLANET_RADIUS, THICKNESS, TOP_OBSERVER, directions
+from skyref.validate.checks.plane_parallel import PLANET_RADIUS, THICKNESS, TOP_OBSERVER, rendered_views
 from skyref.validate.checks.result import STANDARD_ERRORS, CheckResult
 from skyref.validate.coulson_tables import MU_SUN, TAU, reflected_stokes, transmitted_stokes
 from skyref.validate.plane_parallel_vector import observer_reference
@@ -87,20 +86,16 @@ def rendered_stokes(albedo: float, level: str, spp: int, seed: int) -> tuple[np.
         (published (I, Q, U), rendered (I, Q, U), their standard errors), each (views, 3), sr⁻¹ per unit
         beam irradiance (the green channel: the slab is grey).
     """
-    from skyref.scenes.render import render_case
-
     mu, azimuth, published = reflected_stokes(albedo) if level == "top" else transmitted_stokes()
     keep = mu >= MIN_MU
     mu, azimuth, published = mu[keep], azimuth[keep], published[keep]
     sign, altitude = (-1.0, TOP_OBSERVER) if level == "top" else (1.0, 0.0)
     views = [(sign * math.degrees(math.asin(m)), math.degrees(a)) for m, a in zip(mu, azimuth)]
-    camera = {"projection": "directions", "width": len(views), "height": 1, "directions": directions(views)}
-    case = Case(slab_atmosphere(albedo), math.asin(MU_SUN), observer_altitude=altitude, camera=camera,
-                polarized=True)
-    result = render_case(case, spp, pass_spp=spp // 16, seed=seed)
+    case, result = rendered_views(slab_atmosphere(albedo), math.degrees(math.asin(MU_SUN)), altitude, views, spp, seed,
+                                  polarized=True)
     stokes = np.stack([result.radiance[0, :, 1]] + [result.aovs[n][0][0, :, 1] for n in ("S1", "S2")], axis=-1)
     stderr = np.stack([result.stderr[0, :, 1]] + [result.aovs[n][1][0, :, 1] for n in ("S1", "S2")], axis=-1)
-    stokes, stderr = in_solver_frame(-np.array(camera["directions"]), azimuth, stokes, stderr)
+    stokes, stderr = in_solver_frame(-np.array(case.camera["directions"]), azimuth, stokes, stderr)
     return published, stokes, stderr
 
 

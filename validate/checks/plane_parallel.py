@@ -112,8 +112,41 @@ def directions(views: list[tuple[float, float]]) -> list[list[float]]:
     return [sun_direction(math.radians(e), math.radians(a)).tolist() for e, a in views]
 
 
+def rendered_views(atmosphere: Atmosphere, sun_elevation: float, altitude: float, views, spp: int, seed: int,
+                   polarized: bool = False) -> tuple:
+    """The Case of ``views`` (a directions camera) and its render by the fast integrator.
+
+    Parameters
+    ----------
+    atmosphere : Atmosphere
+        The atmosphere.
+    sun_elevation : float
+        Sun elevation (deg).
+    altitude : float
+        Observer altitude (m).
+    views : list of (float, float)
+        (elevation, azimuth from the sun) per view (deg).
+    spp : int
+        Samples per view, rendered in 16 passes.
+    seed : int
+        Random seed.
+    polarized : bool
+        Render polarised light (``Case.polarized``: the Stokes AOVs ``S1``–``S3``).
+
+    Returns
+    -------
+    tuple
+        (the Case, its ``scenes.render.Rendered``: one row of ``len(views)`` pixels).
+    """
+    from skyref.scenes.render import render_case
+
+    case = Case(atmosphere, math.radians(sun_elevation), observer_altitude=altitude, polarized=polarized,
+                camera={"projection": "directions", "width": len(views), "height": 1, "directions": directions(views)})
+    return case, render_case(case, spp, pass_spp=spp // 16, seed=seed)
+
+
 def rendered(atmosphere: Atmosphere, sun_elevation: float, altitude: float, views, spp: int, seed: int):
-    """Radiance and standard error of the fast integrator along ``views``.
+    """Radiance and standard error of the fast integrator along ``views`` (``rendered_views``).
 
     Parameters
     ----------
@@ -136,11 +169,7 @@ def rendered(atmosphere: Atmosphere, sun_elevation: float, altitude: float, view
         (radiance, stderr), each (views, 3) in sr⁻¹ per unit top-of-atmosphere irradiance, and the
         Case's wavelengths (nm).
     """
-    from skyref.scenes.render import render_case
-
-    case = Case(atmosphere, math.radians(sun_elevation), observer_altitude=altitude,
-                camera={"projection": "directions", "width": len(views), "height": 1, "directions": directions(views)})
-    result = render_case(case, spp, pass_spp=spp // 16, seed=seed)
+    case, result = rendered_views(atmosphere, sun_elevation, altitude, views, spp, seed)
     return result.radiance[0], result.stderr[0], case.wavelengths
 
 
