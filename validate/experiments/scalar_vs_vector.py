@@ -53,6 +53,8 @@ MODELS = ("hillaire-2020", "bruneton-2017")
 METRICS = ("rrmse", "luminance_err")
 ANGLE_BIN_DEG = 10.0
 """Width (degrees) of the bins of angle from the sun."""
+ANGLE_BINS = round(180 / ANGLE_BIN_DEG)
+"""Number of those bins, 0–180°."""
 HIGH_ALTITUDE = 10e3
 """Observer altitude (m) of the high-altitude class, the suite's (``scenes.suite.ALTITUDES``)."""
 #: sky class → (preset, turbidity, observer altitude in m).
@@ -142,15 +144,14 @@ def binned(values: np.ndarray, case: Case) -> np.ndarray:
     Returns
     -------
     numpy.ndarray
-        (180 / :data:`ANGLE_BIN_DEG`,) in the units of ``values``; NaN for an empty bin.
+        (:data:`ANGLE_BINS`,) in the units of ``values``; NaN for an empty bin.
     """
     weights = np.where(np.isfinite(values), sky.solid_angles(case), 0.0)
-    bins = np.minimum((angles_from_sun(case) // ANGLE_BIN_DEG).astype(int), round(180 / ANGLE_BIN_DEG) - 1)
-    count = round(180 / ANGLE_BIN_DEG)
-    total = np.bincount(bins[weights > 0], weights[weights > 0], minlength=count)
-    summed = np.bincount(bins[weights > 0], (weights * np.nan_to_num(values))[weights > 0], minlength=count)
-    with np.errstate(invalid="ignore"):
-        return np.where(total > 0, summed / np.where(total > 0, total, 1.0), np.nan)
+    keep = weights > 0
+    bins = np.minimum((angles_from_sun(case)[keep] // ANGLE_BIN_DEG).astype(int), ANGLE_BINS - 1)
+    total = np.bincount(bins, weights[keep], minlength=ANGLE_BINS)
+    summed = np.bincount(bins, weights[keep] * values[keep], minlength=ANGLE_BINS)
+    return np.where(total > 0, summed / np.where(total > 0, total, 1.0), np.nan)
 
 
 def comparison(scalar: Reference, vector: Reference, case: Case) -> dict[str, Any]:
@@ -239,7 +240,7 @@ def compared_class(cache: ReferenceCache, name: str, sun: float, width: int, spp
 
 def _angle_plot(rows: list[dict]) -> bytes:
     """Per sky class, the mean ΔY/Y (scalar − vector) and the DoLP against the angle from the sun."""
-    centres = ANGLE_BIN_DEG * (np.arange(round(180 / ANGLE_BIN_DEG)) + 0.5)
+    centres = ANGLE_BIN_DEG * (np.arange(ANGLE_BINS) + 0.5)
     figure = MplFigure(figsize=(11, 3.6))
     error_axis, dolp_axis = figure.subplots(1, 2, sharex=True)
     for row in rows:
